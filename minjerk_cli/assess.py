@@ -13,11 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from minjerk_cli import metrics
+from minjerk_cli.api import Trajectory
 from minjerk_cli.errors import InputError
 from minjerk_cli.knots import load_knots
-from minjerk_cli.plan import Plan, build_report
 from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Result
+from minjerk_cli.solvers.base import Diagnostics, Result
+
+__all__ = ["assess", "check", "Criteria", "sample_period", "trajectory_columns"]
 
 #: Relative tolerance on the CSV's time steps being equal.
 STEP_RTOL = 1e-6
@@ -60,7 +62,7 @@ def sample_period(times: np.ndarray, source: str) -> float:
 
 
 def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knots_path: str | Path,
-           source: str, config: dict | None = None) -> Plan:
+           source: str) -> Trajectory:
     """Score a sampled trajectory against a knot file.
 
     Parameters
@@ -78,8 +80,8 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
 
     Returns
     -------
-    Plan
-        As ``minjerk plan`` returns it (``solver`` is ``"csv"``), so the
+    Trajectory
+        As :func:`minjerk_cli.plan` returns it (method ``"csv"``), so the
         report has the same fields and figures.
     """
     h = sample_period(times, source)
@@ -94,11 +96,13 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
     samples = np.ascontiguousarray(values[:, [columns.index(j) for j in table.joints]])
     problem = Problem.from_knots(table)
     result = Result(solver="csv", problem=problem, samples=samples,
-                    info={"source": source, "note": "scored from a trajectory CSV; derivatives by Eq. (19) differences"})
-    derivatives = metrics.differences(samples, h)
-    score = metrics.score(result, derivatives)
-    report = build_report(result, score, config or {}, str(knots_path), derivatives)
-    return Plan(result=result, score=score, derivatives=derivatives, report=report)
+                    diagnostics=Diagnostics(method="scored from a trajectory CSV; derivatives by Eq. (19) differences",
+                                            details={"source": source}))
+    with np.errstate(over="ignore", invalid="ignore"):
+        derivatives = metrics.differences(samples, h)
+        score = metrics.score(result, derivatives)
+    return Trajectory(knots=table, method="csv", result=result, score=score, derivatives=derivatives, config={},
+                      knots_file=str(knots_path))
 
 
 @dataclass(frozen=True)
@@ -108,28 +112,55 @@ class Criteria:
     max_knot_error: float | None = None
     max_cost: float | None = None
     limits: bool = False
+    cost_kind: str = "controller"
 
     def any(self) -> bool:
         return self.max_knot_error is not None or self.max_cost is not None or self.limits
 
 
-def check(plan: Plan, criteria: Criteria) -> list[str]:
-    """One line per failed criterion (empty when all hold), naming the joint and the figure."""
-    report = plan.report
-    units = report["units"] or "units"
+#: Which jerk cost ``--max-cost`` gates.
+COST_KINDS = ("controller", "paper")
+
+
+@dataclass(frozen=True)
+class Failure:
+    """One criterion a trajectory fails.
+
+    Attributes
+    ----------
+    joint : str
+    criterion : {"max_knot_error", "max_cost", "limits"}
+    what : str
+        The figure, in words with its value (``"knot error 0.7 deg at knot 3"``).
+    bound : float or None
+        The criterion's bound (None for a joint limit, which ``what`` names).
+    """
+
+    joint: str
+    criterion: str
+    what: str
+    bound: float | None = None
+
+
+def check(traj: Trajectory, criteria: Criteria) -> list[Failure]:
+    """Every failed criterion (empty when all hold), naming the joint and the figure."""
+    score = traj.score
+    table = traj.knots
+    units = table.units or "units"
+    cost = score.cost_controller if criteria.cost_kind == "controller" else score.cost
+    label = "controller jerk cost" if criteria.cost_kind == "controller" else "jerk cost (Eq. 20)"
     out = []
-    for j in report["joints"]:
-        if criteria.max_knot_error is not None and j["knot_error_max"] > criteria.max_knot_error:
-            k = int(np.argmax(np.abs(plan.score.knot_errors[:, report["joints"].index(j)])))
-            out.append(f"{j['name']}: knot error {j['knot_error_max']:.6g} {units} at knot {k + 1} "
-                       f"exceeds --max-knot-error {criteria.max_knot_error:g}")
-        if criteria.max_cost is not None and j["cost"] > criteria.max_cost:
-            out.append(f"{j['name']}: jerk cost {j['cost']:.6g} {units}^2/s^5 exceeds --max-cost {criteria.max_cost:g}")
+    for j, name in enumerate(table.joints):
+        if criteria.max_knot_error is not None and score.knot_error_max[j] > criteria.max_knot_error:
+            k = int(np.argmax(np.abs(score.knot_errors[:, j])))
+            out.append(Failure(name, "max_knot_error", f"knot error {score.knot_error_max[j]:.6g} {units} at knot {k + 1}",
+                               criteria.max_knot_error))
+        if criteria.max_cost is not None and cost[j] > criteria.max_cost:
+            out.append(Failure(name, "max_cost", f"{label} {cost[j]:.6g} {units}^2/s^5", criteria.max_cost))
     if criteria.limits:
-        if report["limits"] is None:
-            knots = plan.problem.knots
-            raise InputError.at(knots.source, "limits", "--limits: the knot file sets no joint limits")
-        for v in report["violations"]:
-            out.append(f"{v['joint']}: {v['quantity']} {v['peak']:.6g} at t = {v['time']:g} s "
-                       f"breaks the limit {v['limit']:g}")
+        if table.limits is None or not table.limits.any():
+            raise InputError.at(table.source, "limits", "checking limits needs joint limits; the knot file sets none")
+        for v in score.violations:
+            out.append(Failure(v.joint, "limits", f"{v.quantity} {v.peak:.6g} at t = {v.time:g} s breaks the limit "
+                                                  f"{v.limit:g}"))
     return out

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import KnotTable
-from minjerk_cli.metrics import DERIVATIVES
+from minjerk_cli.knots import Knots
+from minjerk_cli.metrics import DERIVATIVES, Score
 
 METRIC = "discrete jerk cost 1/2 sum (S_i/(2h^3))^2 h on the knot file's grid [units^2/s^5], every method"
 PAPER_METRIC = ("the paper's mixture: the baseline by its continuous 1/2 integral of jerk^2, "
@@ -32,19 +32,19 @@ class Comparison:
 
     Attributes
     ----------
-    knots : KnotTable
+    knots : Knots
     solver : str
         The method judged against the baseline.
     baseline : str
         ``"trig"`` (the paper's) or ``"quintic"``.
-    plans : dict of str -> Plan
+    plans : dict of str -> Trajectory
         Method name -> its plan, in column order (baseline first).
     rows : list of dict
-        One per joint, in the JSON shape of the issue.
+        One per joint: every method's figures and the percent decreases.
     average : dict
     """
 
-    knots: KnotTable
+    knots: Knots
     solver: str
     baseline: str
     plans: dict
@@ -87,8 +87,8 @@ class Comparison:
         return out
 
 
-_METHOD_FIELDS = ("cost", "cost_continuous", "knot_error_rms", "knot_error_max", "end_derivative_max",
-                  "discrete_constraint_error_max")
+_METHOD_FIELDS = ("cost", "cost_controller", "cost_continuous", "peak_jerk_controller", "zigzag_max",
+                  "knot_error_rms", "knot_error_max", "end_derivative_max", "discrete_constraint_error_max")
 
 
 def _percent(before: float | None, after: float | None) -> float | None:
@@ -97,19 +97,27 @@ def _percent(before: float | None, after: float | None) -> float | None:
     return 100.0 * (before - after) / before
 
 
-def _entry(joint: dict, constraint_error: float) -> dict:
-    out = {"cost": joint["cost"], "cost_continuous": joint.get("cost_continuous"),
-           "knot_error_rms": joint["knot_error_rms"], "knot_error_max": joint["knot_error_max"],
-           "endpoint": joint["endpoint"], "peak": joint["peak"]}
-    out["end_derivative_max"] = max(abs(x) for name, _ in DERIVATIVES for x in joint["endpoint"][name])
-    # the splines are not bound by Eq. (20)'s rest samples theta_1 = theta_2 = phi_1 (and at the
-    # end), which is why their grid cost can undercut the discrete optimum: show how far off they are
-    out["discrete_constraint_error_max"] = constraint_error
-    return out
+def _entry(score: Score, j: int, constraint_error: float) -> dict:
+    endpoint = {name: [float(score.endpoint[name][0, j]), float(score.endpoint[name][1, j])] for name, _ in DERIVATIVES}
+    return {
+        "cost": float(score.cost[j]),
+        "cost_controller": float(score.cost_controller[j]),
+        "cost_continuous": None if score.cost_continuous is None else float(score.cost_continuous[j]),
+        "peak_jerk_controller": float(score.peak_jerk_controller[j]),
+        "zigzag_max": float(score.zigzag_max[j]),
+        "knot_error_rms": float(score.knot_error_rms[j]),
+        "knot_error_max": float(score.knot_error_max[j]),
+        "endpoint": endpoint,
+        "peak": {name: float(score.peak[name][j]) for name, _ in DERIVATIVES},
+        "end_derivative_max": max(abs(x) for v in endpoint.values() for x in v),
+        # the splines are not bound by Eq. (20)'s rest samples theta_1 = theta_2 = phi_1 (and at the
+        # end), which is why their grid cost can undercut the discrete optimum: show how far off they are
+        "discrete_constraint_error_max": constraint_error,
+    }
 
 
 def compare(
-    knots: KnotTable,
+    knots: Knots,
     config: dict,
     solver: str = "network",
     *,
@@ -121,7 +129,7 @@ def compare(
 
     Parameters
     ----------
-    knots : KnotTable
+    knots : Knots
     config : dict
         Validated configuration (used by the solver).
     solver : str
@@ -136,14 +144,14 @@ def compare(
     -------
     Comparison
     """
-    from minjerk_cli.plan import plan
+    from minjerk_cli.api import plan
 
     baselines = [name for name, on in (("trig", trig), ("quintic", quintic)) if on]
     if not baselines:
         raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
     baseline = baselines[0]
     order = [baseline] + ([solver] if solver not in baselines else []) + baselines[1:]
-    plans = {m: plan(knots, config, m, progress=progress if m == solver else None) for m in order}
+    plans = {m: plan(knots, m, config=config, progress=progress if m == solver else None) for m in order}
     g_max = {}
     for m in order:
         p = plans[m].problem
@@ -152,7 +160,7 @@ def compare(
     for j, name in enumerate(knots.joints):
         row: dict[str, Any] = {"joint": name}
         for m in order:
-            row[m] = _entry(plans[m].report["joints"][j], float(g_max[m][j]))
+            row[m] = _entry(plans[m].score, j, float(g_max[m][j]))
         base, judged = row[baseline], row[solver]
         row["decrease_percent"] = _percent(base["cost"], judged["cost"])
         row["decrease_percent_paper_metric"] = _percent(base["cost_continuous"], judged["cost"])

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,8 +45,6 @@ class Param:
     maximum: float | None = None
     positive: bool = False
     weights: bool = False
-    nullable: bool = False
-    extra: dict = field(default_factory=dict)
 
 
 SCHEMA: dict[str, dict[str, Param]] = {
@@ -280,6 +278,68 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
     for text in sets:
         config = apply_set(config, text)
     return config
+
+
+#: Flat option names that would be ambiguous next to ``mj.plan``'s own arguments.
+_RESERVED = ("method", "tolerance")
+
+
+def option_names() -> dict[str, tuple[str, str]]:
+    """Every keyword ``mj.plan`` takes for a config key: ``name -> (section, key)``.
+
+    ``section_key`` always works (``network_step``); the bare key too where it
+    is unique across sections and not one of ``mj.plan``'s own arguments
+    (``step``, ``restarts``; but ``exact_method`` and ``network_tolerance``).
+
+    Examples
+    --------
+    >>> option_names()["restarts"], option_names()["network_tolerance"]
+    (('annealing', 'restarts'), ('network', 'tolerance'))
+    """
+    out: dict[str, tuple[str, str]] = {}
+    counts: dict[str, int] = {}
+    for section, keys in SCHEMA.items():
+        for key in keys:
+            counts[key] = counts.get(key, 0) + 1
+    for section, keys in SCHEMA.items():
+        for key in keys:
+            out[f"{section}_{key}"] = (section, key)
+            if counts[key] == 1 and key not in _RESERVED:
+                out[key] = (section, key)
+    return out
+
+
+def from_options(config: dict | str | Path | None, options: dict[str, Any], source: str = "options") -> dict:
+    """A validated config from a base (dict, YAML path or None) and keyword options.
+
+    Raises
+    ------
+    InputError
+        For an unknown option (listing the valid ones) or a value of the wrong
+        type or range (naming the option).
+
+    Examples
+    --------
+    >>> from_options(None, {"restarts": 3})["annealing"]["restarts"]
+    3
+    """
+    if config is None:
+        base = defaults()
+    elif isinstance(config, (str, Path)):
+        base = load_config(config)
+    elif isinstance(config, dict):
+        base = merge(defaults(), config, "config")
+    else:
+        raise InputError(f"config: expected a mapping of sections, a YAML path or None, got {type(config).__name__}")
+    names = option_names()
+    overrides: dict[str, dict[str, Any]] = {}
+    for name, value in options.items():
+        if name not in names:
+            raise InputError(f"{source}: unknown option {name!r}; valid options: {', '.join(sorted(names))}",
+                             keyword=name)
+        section, key = names[name]
+        overrides.setdefault(section, {})[key] = value
+    return merge(base, overrides, source)
 
 
 def _yaml_scalar(value: Any) -> str:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +25,7 @@ import numpy as np
 from minjerk_cli.errors import InputError
 
 #: Knots closer than this many samples would put two constraints of Eq. (20)
-#: on neighbouring samples; the issue tracker and the paper's grid (M = 10)
-#: both assume more room than that.
+#: on neighbouring samples (the paper's grid has M = 10).
 MIN_KNOT_SPACING = 3
 #: A two-knot table holds three samples at rest at each end (theta_0..theta_2
 #: and theta_{N-2}..theta_N), so it needs N >= 5.
@@ -39,8 +38,11 @@ MAX_SAMPLES = 2**53
 
 _TOP_LEVEL_KEYS = (
     "name", "description", "units", "joints", "sample_period", "duration",
-    "times", "knots", "tolerance", "limits",
+    "times", "knots", "tolerance", "limits", "start", "end",
 )
+_STATE_KEYS = ("velocity", "acceleration")
+#: Derivative column suffixes the CSV writer appends to joint names.
+DERIVATIVE_SUFFIXES = ("velocity", "acceleration", "jerk")
 _LIMIT_KEYS = ("position", "velocity", "acceleration", "jerk")
 
 
@@ -72,42 +74,124 @@ class JointLimits:
 
 
 @dataclass(frozen=True, eq=False)
-class KnotTable:
-    """A validated knot table.
+class BoundaryState:
+    """Velocity and acceleration of every joint at one end of the motion.
 
     Attributes
     ----------
-    name : str
-        Human-readable title.
-    units : str
-        Free-text unit of the joint values (carried into every output).
-    joints : tuple of str, length J
-        Joint names, unique.
-    values : ndarray, shape (L, J)
-        Knot values [units]; row ``j`` is knot ``j + 1``.
-    times : ndarray, shape (L,)
-        Knot times [s]; ``times[0] == 0`` and every time is on the ``h`` grid.
-    sample_period : float
-        ``h`` [s], the controller period and the grid of the discrete problem.
-    source : str
-        The file the table came from, used in every message.
-    tolerance : ndarray, shape (L, J), or None
-        Half-width of each knot's tolerance band [units] (the end knots are
-        always exact); ``None`` when the file gives none.
-    limits : JointLimits or None
-        Joint limits from the file, ``None`` when it gives none.
+    velocity, acceleration : ndarray, shape (J,)
+        [units/s], [units/s^2]; zeros mean at rest.
     """
 
-    name: str
-    units: str
-    joints: tuple[str, ...]
-    values: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+    @property
+    def at_rest(self) -> bool:
+        """True when both are zero for every joint."""
+        return not (np.any(self.velocity) or np.any(self.acceleration))
+
+    @classmethod
+    def rest(cls, n_joints: int) -> BoundaryState:
+        """Zero velocity and acceleration."""
+        return cls(np.zeros(n_joints), np.zeros(n_joints))
+
+
+@dataclass(frozen=True, eq=False)
+class Knots:
+    """A validated knot table: what the user knows about a motion.
+
+    Building one validates it exactly as a knot file is validated.
+
+    Parameters
+    ----------
+    times : array_like, shape (L,)
+        Knot times [s]: increasing, the first 0, each on the ``h`` grid and
+        at least three samples from its neighbours.
+    values : array_like, shape (L, J)
+        Knot values [units], one row per knot, one column per joint.
+    sample_period : float
+        ``h`` [s], the controller period and the grid of the discrete problem.
+    joints : sequence of str, optional
+        Joint names, unique (default ``j1 .. jJ``).
+    units : str
+        Unit of the values, carried into every output (``deg``, ``rad``, ``mm``, ...).
+    name : str
+        Title (default: the source).
+    source : str
+        Where the table came from, used in every message.
+    tolerance : array_like or mapping, optional
+        Half-width of each knot's band [units]: a number, one per joint, one
+        per knot and joint (L, J), or ``{joint: number}``; the end knots are
+        always exact.
+    limits : JointLimits or mapping, optional
+        Joint limits, or ``{joint: {position: [lo, hi], velocity, acceleration, jerk}}``.
+    start, end : BoundaryState or mapping, optional
+        ``{velocity: [...], acceleration: [...]}`` at t = 0 and t = T
+        (default: at rest; a key left out is zero).
+
+    Raises
+    ------
+    InputError
+        With a one-line message naming the source, the field, the knot or
+        joint, the value and what would be accepted.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> k = mj.Knots(times=[0, 1.2, 2.0], values=[[0, 10], [30, 5], [10, 0]],
+    ...              sample_period=0.01, joints=["shoulder", "elbow"], units="deg")
+    >>> k.n_knots, k.n_joints, k.duration
+    (3, 2, 2.0)
+    >>> mj.Knots(times=[0, 0.013], values=[[0], [1]], sample_period=0.01)
+    Traceback (most recent call last):
+    ...
+    minjerk_cli.errors.InputError: Knots: times[1]: knot 2 at t = 0.013 s is not on the sample grid of h = 0.01 s (1.3 samples); use a multiple of h, e.g. 0.01 or 0.02
+    """
+
     times: np.ndarray
+    values: np.ndarray
     sample_period: float
-    source: str
+    joints: tuple[str, ...] | None = None
+    units: str = ""
+    name: str = ""
+    source: str = "Knots"
     tolerance: np.ndarray | None = None
     limits: JointLimits | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
+    start: BoundaryState | None = None
+    end: BoundaryState | None = None
+
+    def __post_init__(self) -> None:
+        src = str(self.source)
+        put = object.__setattr__
+        put(self, "source", src)
+        h = _number(self.sample_period, src, "sample_period", positive=True)
+        put(self, "sample_period", h)
+        values = _value_table(self.values, src, "values")
+        put(self, "values", values)
+        n_knots, n_joints = values.shape
+        if self.joints is None:
+            joints = tuple(f"j{j + 1}" for j in range(n_joints))
+        else:
+            if isinstance(self.joints, str) or not all(isinstance(j, str) for j in self.joints):
+                raise InputError.at(src, "joints", f"expected a list of joint names (text), got {_brief(self.joints)}")
+            joints = tuple(self.joints)
+        if len(joints) != n_joints:
+            raise InputError.at(src, "joints", f"{len(joints)} names for {n_joints} columns of values; "
+                                               "give one name per joint")
+        check_joint_names(joints, src, "joints")
+        put(self, "joints", joints)
+        _check_magnitude(values, joints, src, "values")
+        put(self, "times", _finish_times(_time_list(self.times, src), None, n_knots, h, src))
+        put(self, "units", str(self.units or ""))
+        put(self, "name", str(self.name or ""))
+        if self.tolerance is not None:
+            raw = self.tolerance.tolist() if isinstance(self.tolerance, np.ndarray) else self.tolerance
+            put(self, "tolerance", _parse_tolerance(raw, n_knots, joints, src))
+        if self.limits is not None and not isinstance(self.limits, JointLimits):
+            put(self, "limits", _parse_limits(self.limits, joints, src))
+        for end in ("start", "end"):
+            put(self, end, _parse_state(getattr(self, end), joints, src, end))
 
     @property
     def n_knots(self) -> int:
@@ -129,7 +213,12 @@ class KnotTable:
         """Sample index of every knot, shape (L,), ``knot_index[-1] == N``."""
         return np.rint(self.times / self.sample_period).astype(np.int64)
 
-    def with_duration(self, duration: float) -> KnotTable:
+    @property
+    def at_rest(self) -> bool:
+        """True when the motion starts and ends at rest."""
+        return self.start.at_rest and self.end.at_rest
+
+    def with_duration(self, duration: float) -> Knots:
         """The same knots re-timed to a new duration (knot times scale with T).
 
         Raises InputError when the new times are not on the ``h`` grid.
@@ -140,14 +229,18 @@ class KnotTable:
         _check_spacing(grid, times, self.sample_period, self.source, "duration")
         return replace(self, times=times)
 
-    def with_tolerance(self, band: float) -> KnotTable:
+    def with_times(self, times: np.ndarray) -> Knots:
+        """The same knots at new times (validated like a file's ``times``)."""
+        return replace(self, times=np.asarray(times, dtype=float))
+
+    def with_tolerance(self, band: float) -> Knots:
         """The same knots with one tolerance band ``+-band`` [units] on every interior knot.
 
         Raises InputError for a negative or non-finite band.
         """
-        value = _number(band, self.source, "--tolerance")
+        value = _number(band, self.source, "knot_tolerance", keyword="knot_tolerance")
         if value < 0:
-            raise InputError.at(self.source, "--tolerance", f"must be >= 0, got {value:g}")
+            raise InputError.at(self.source, "knot_tolerance", f"must be >= 0, got {value:g}", keyword="knot_tolerance")
         tol = np.full(self.values.shape, value)
         tol[0] = tol[-1] = 0.0
         return replace(self, tolerance=tol)
@@ -187,50 +280,158 @@ def _check_magnitude(values: np.ndarray, joints: tuple[str, ...], source: str, f
 
 
 def check_joint_names(joints: tuple[str, ...], source: str, fieldname: str) -> None:
-    """Refuse names that would break an output: empty, ``time``, CSV/YAML specials, duplicates."""
+    """Refuse names an output could not carry faithfully.
+
+    Empty, ``time``, CSV/YAML specials, surrounding white space, control
+    characters, duplicates (without case), and a name equal to another's
+    derivative column (``a`` and ``a_velocity``) all make a CSV that
+    ``report``, ``check`` or ``resample`` could not read back as written.
+    """
     for j in joints:
         if not j.strip():
             raise InputError.at(source, fieldname, "a joint name is empty")
-        if j.strip().lower() == "time":
+        if j != j.strip():
+            raise InputError.at(source, fieldname, f"joint name {_brief(j)} has leading or trailing white space; "
+                                                   "remove it")
+        if any(ord(c) < 32 or 0x7F <= ord(c) <= 0x9F for c in j):
+            raise InputError.at(source, fieldname, f"joint name {_brief(j)} contains a control character; "
+                                                   "use letters, digits, _ or -")
+        if j.lower() == "time":
             raise InputError.at(source, fieldname, "'time' cannot be a joint name (it is the CSV's time column)")
         bad = next((c for c in _BAD_NAME_CHARS if c in j), None)
         if bad is not None:
-            raise InputError.at(source, fieldname, f"joint name {j!r} contains {bad!r}, which would break the "
+            raise InputError.at(source, fieldname, f"joint name {_brief(j)} contains {bad!r}, which would break the "
                                                    "CSV header; use letters, digits, _ or -")
     lowered = [j.lower() for j in joints]
     if len(set(lowered)) != len(lowered):
         dup = next(j for j in joints if lowered.count(j.lower()) > 1)
-        raise InputError.at(source, fieldname, f"joint name {dup!r} appears more than once (names are compared "
+        raise InputError.at(source, fieldname, f"joint name {_brief(dup)} appears more than once (names are compared "
                                                "without case)")
+    generated = {f"{j}_{d}": j for j in lowered for d in DERIVATIVE_SUFFIXES}
+    clash = next((j for j in joints if j.lower() in generated), None)
+    if clash is not None:
+        raise InputError.at(source, fieldname, f"joint name {_brief(clash)} is the derivative column of joint "
+                                               f"{_brief(generated[clash.lower()])} in the CSV; rename one of them")
 
 
-def _number(value: Any, source: str, where: str, *, positive: bool = False) -> float:
+def _brief(value: Any, limit: int = 60) -> str:
+    """A repr for messages: bounded length, control characters escaped."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = limit
+    r.maxlist = r.maxtuple = r.maxdict = 6
+    text = r.repr(value)
+    return text if len(text) <= 2 * limit else text[:limit] + "..." + text[-limit // 2:]
+
+
+def _value_table(raw: Any, source: str, fieldname: str) -> np.ndarray:
+    """Knot values as a finite (L, J) float array, or an InputError naming the row."""
+    if isinstance(raw, np.ndarray) and raw.dtype.kind in "fiub":
+        arr = np.array(raw, dtype=float)
+        if arr.ndim != 2:
+            raise InputError.at(source, fieldname, f"expected one row per knot and one column per joint, shape "
+                                                   f"(L, J); got shape {arr.shape}")
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise InputError.at(source, f"{fieldname}[{i}][{j}]", f"expected a finite number, got {arr[i, j]!r}")
+    else:
+        if not isinstance(raw, (list, tuple, np.ndarray)):
+            raise InputError.at(source, fieldname, f"expected a list of rows (one per knot), got {_brief(raw)}")
+        rows = [r.tolist() if isinstance(r, np.ndarray) else r for r in raw]
+        if rows and not isinstance(rows[0], (list, tuple)):
+            raise InputError.at(source, f"{fieldname}[0]", f"expected a list of numbers (one per joint), got "
+                                                           f"{_brief(rows[0])}")
+        width = len(rows[0]) if rows else 0
+        arr = np.array([_number_row(r, source, f"{fieldname}[{i}]", width) for i, r in enumerate(rows)],
+                       dtype=float).reshape(len(rows), width)
+    if arr.shape[0] < 2:
+        raise InputError.at(source, fieldname, f"needs at least 2 knots (start and end), got {arr.shape[0]}")
+    if arr.shape[1] < 1:
+        raise InputError.at(source, fieldname, "needs at least one joint (one value per knot)")
+    return arr
+
+
+def _time_list(raw: Any, source: str) -> np.ndarray:
+    """Knot times as a 1-D float array, or an InputError naming the entry."""
+    if isinstance(raw, np.ndarray) and raw.dtype.kind in "fiu" and raw.ndim == 1:
+        times = raw.astype(float)
+        bad = ~np.isfinite(times)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError.at(source, f"times[{i}]", f"expected a finite number, got {times[i]!r}")
+        return times
+    if isinstance(raw, np.ndarray):
+        raw = raw.tolist()
+    if not isinstance(raw, (list, tuple)) or any(isinstance(t, (list, tuple)) for t in raw):
+        raise InputError.at(source, "times", f"expected a list of knot times in seconds, got {_brief(raw)}")
+    return np.array([_number(t, source, f"times[{i}]") for i, t in enumerate(raw)], dtype=float)
+
+
+def _parse_state(raw: Any, joints: tuple[str, ...], source: str, end: str) -> BoundaryState:
+    """``{velocity: [...], acceleration: [...]}`` -> BoundaryState (a key left out is zero)."""
+    n = len(joints)
+    if raw is None:
+        return BoundaryState.rest(n)
+    if isinstance(raw, BoundaryState):
+        raw = {"velocity": raw.velocity, "acceleration": raw.acceleration}
+    if not isinstance(raw, dict):
+        raise InputError.at(source, end, f"expected a mapping with velocity and/or acceleration (one value per "
+                                         f"joint), got {_brief(raw)}")
+    unknown = [k for k in raw if k not in _STATE_KEYS]
+    if unknown:
+        raise InputError.at(source, f"{end}.{unknown[0]}", f"unknown key; known: {', '.join(_STATE_KEYS)}")
+    out = {}
+    for key in _STATE_KEYS:
+        value = raw.get(key)
+        if value is None:
+            out[key] = np.zeros(n)
+            continue
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        out[key] = np.array(_number_row(value, source, f"{end}.{key}", n))
+    _check_magnitude(np.stack([out["velocity"], out["acceleration"]]), joints, source, end)
+    return BoundaryState(out["velocity"], out["acceleration"])
+
+
+def _number(value: Any, source: str, where: str, *, positive: bool = False, keyword: str | None = None) -> float:
     """One finite float from a YAML/CSV value, or an InputError naming it."""
+    try:
+        return _finite(value, source, where, positive)
+    except InputError as exc:
+        exc.keyword = keyword
+        raise
+
+
+def _finite(value: Any, source: str, where: str, positive: bool) -> float:
     if isinstance(value, bool) or value is None:
-        raise InputError.at(source, where, f"expected a number, got {value!r}")
+        raise InputError.at(source, where, f"expected a number, got {_brief(value)}")
     if isinstance(value, str):
         text = value.strip()
         try:
             number = float(text)
         except ValueError:
-            raise InputError.at(source, where, f"expected a number, got {value!r}") from None
+            raise InputError.at(source, where, f"expected a number, got {_brief(value)}") from None
     elif isinstance(value, (int, float, np.integer, np.floating)):
         try:
             number = float(value)
         except OverflowError:  # an integer beyond the float range
             number = math.inf
     else:
-        raise InputError.at(source, where, f"expected a number, got {value!r}")
+        raise InputError.at(source, where, f"expected a number, got {_brief(value)}")
     if not math.isfinite(number):
-        raise InputError.at(source, where, f"expected a finite number, got {value!r}")
+        raise InputError.at(source, where, f"expected a finite number, got {_brief(value)}")
     if positive and number <= 0:
-        raise InputError.at(source, where, f"must be positive, got {value!r}")
+        raise InputError.at(source, where, f"must be positive, got {_brief(value)}")
     return number
 
 
 def _number_row(row: Any, source: str, where: str, width: int) -> list[float]:
+    if isinstance(row, np.ndarray) and row.ndim == 1:
+        row = row.tolist()
     if not isinstance(row, (list, tuple)):
-        raise InputError.at(source, where, f"expected a list of {width} numbers, got {row!r}")
+        raise InputError.at(source, where, f"expected a list of {width} numbers, got {_brief(row)}")
     if len(row) != width:
         raise InputError.at(
             source, where,
@@ -387,7 +588,7 @@ def _parse_limits(raw: Any, joints: tuple[str, ...], source: str) -> JointLimits
             where = f"limits.{name}.{key}"
             if key == "position":
                 if not isinstance(value, (list, tuple)) or len(value) != 2:
-                    raise InputError.at(source, where, f"expected [min, max], got {value!r}")
+                    raise InputError.at(source, where, f"expected [min, max], got {_brief(value)}")
                 lo, hi = (_number(v, source, where) for v in value)
                 if lo >= hi:
                     raise InputError.at(source, where, f"min must be below max, got [{lo:g}, {hi:g}]")
@@ -414,19 +615,24 @@ def _read_text(path: Path) -> str:
         raise InputError(f"{path}: cannot read: {exc}") from None
 
 
-def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
-               units_override: str | None) -> KnotTable:
+def parse_yaml(text: str, source: str) -> Any:
+    """One YAML document as plain data, or an InputError naming the line."""
     import yaml
 
-    source = str(path)
     try:
         # libyaml's C loader where installed: 10x faster on long knot tables (4.4 s -> 0.7 s at 10^4 knots)
-        doc = yaml.load(_read_text(path), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise InputError(f"{source}: invalid YAML: {where}{problem}") from None
+
+
+def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
+               units_override: str | None) -> Knots:
+    source = str(path)
+    doc = parse_yaml(_read_text(path), source)
     if not isinstance(doc, dict):
         raise InputError(f"{source}: expected a mapping with keys joints, sample_period, duration or times, knots")
     unknown = [k for k in doc if k not in _TOP_LEVEL_KEYS]
@@ -435,23 +641,23 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
 
     joints_raw = doc.get("joints")
     if not isinstance(joints_raw, list) or not joints_raw:
-        raise InputError.at(source, "joints", f"expected a non-empty list of joint names, got {joints_raw!r}")
+        raise InputError.at(source, "joints", f"expected a non-empty list of joint names, got {_brief(joints_raw)}")
     bad = next((j for j in joints_raw if not isinstance(j, (str, int)) or isinstance(j, bool)), None)
     if bad is not None or any(j is None for j in joints_raw):
-        raise InputError.at(source, "joints", f"joint names must be text, got {bad!r}")
+        raise InputError.at(source, "joints", f"joint names must be text, got {_brief(bad)}")
     joints = tuple(str(j) for j in joints_raw)
     check_joint_names(joints, source, "joints")
 
     rows = doc.get("knots")
     if not isinstance(rows, list):
-        raise InputError.at(source, "knots", f"expected a list of rows (one per knot), got {rows!r}")
+        raise InputError.at(source, "knots", f"expected a list of rows (one per knot), got {_brief(rows)}")
     if len(rows) < 2:
         raise InputError.at(source, "knots", f"needs at least 2 knots (start and end), got {len(rows)}")
     values = np.array([_number_row(r, source, f"knots[{i}]", len(joints)) for i, r in enumerate(rows)], dtype=float)
     _check_magnitude(values, joints, source, "knots")
 
     if h_override is not None:
-        h = _number(h_override, source, "sample_period (--sample-period)", positive=True)
+        h = _number(h_override, source, "sample_period (override)", positive=True, keyword="sample_period")
     elif "sample_period" in doc:
         h = _number(doc["sample_period"], source, "sample_period", positive=True)
     else:
@@ -461,15 +667,15 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     duration = None
     if t_override is not None:
         if "times" in doc:
-            raise InputError.at(source, "times", "the file gives explicit knot times; drop --duration "
-                                "(it sets T for equally spaced knots)")
-        duration = _number(t_override, source, "duration (--duration)", positive=True)
+            raise InputError.at(source, "times", "the file gives explicit knot times; drop the duration override "
+                                "(it sets T for equally spaced knots)", keyword="duration")
+        duration = _number(t_override, source, "duration (override)", positive=True, keyword="duration")
     elif "times" in doc:
         if "duration" in doc:
             raise InputError.at(source, "duration", "give either duration (equal spacing) or times, not both")
         raw_times = doc["times"]
         if not isinstance(raw_times, list):
-            raise InputError.at(source, "times", f"expected a list of knot times in seconds, got {raw_times!r}")
+            raise InputError.at(source, "times", f"expected a list of knot times in seconds, got {_brief(raw_times)}")
         times = np.array([_number(t, source, f"times[{i}]") for i, t in enumerate(raw_times)])
     elif "duration" in doc:
         duration = _number(doc["duration"], source, "duration", positive=True)
@@ -478,20 +684,24 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     tolerance = _parse_tolerance(doc["tolerance"], len(rows), joints, source) if "tolerance" in doc else None
     limits = _parse_limits(doc["limits"], joints, source) if "limits" in doc else None
     units = units_override if units_override is not None else str(doc.get("units", "") or "")
-    return KnotTable(
+    return Knots(
         name=str(doc.get("name") or path.stem), units=units, joints=joints, values=values,
         times=knot_times, sample_period=h, source=source, tolerance=tolerance, limits=limits,
+        start=doc.get("start"), end=doc.get("end"),
     )
 
 
 def _load_csv(path: Path, h_override: float | None, t_override: float | None,
-              units_override: str | None, default_duration: float | None = None) -> KnotTable:
+              units_override: str | None, default_duration: float | None = None) -> Knots:
     source = str(path)
     reader = csv.reader(_read_text(path).splitlines())
     table = [row for row in reader if row and any(cell.strip() for cell in row)]
     if not table:
         raise InputError(f"{source}: empty CSV; expected a header of joint names and one row per knot")
     header = [cell.strip() for cell in table[0]]
+    if all(_is_number(cell) for cell in header):
+        raise InputError.at(source, "header", "no header row: the first line is numbers; add a header with the "
+                                              "joint names (and optionally time)")
     if any(not name for name in header):
         raise InputError.at(source, "header", f"column {header.index('') + 1} has no name")
     if len(set(n.lower() for n in header)) != len(header):
@@ -516,24 +726,34 @@ def _load_csv(path: Path, h_override: float | None, t_override: float | None,
     data = np.array(cells, dtype=float)
     _check_magnitude(np.delete(data, time_col, axis=1) if time_col is not None else data, joints, source, "rows")
     if h_override is None:
-        raise InputError.at(source, "sample_period", "a CSV knot table carries no sample period; give --sample-period")
-    h = _number(h_override, source, "sample_period (--sample-period)", positive=True)
+        raise InputError.at(source, "sample_period", "a CSV knot table carries no sample period; give one",
+                            keyword="sample_period")
+    h = _number(h_override, source, "sample_period (override)", positive=True, keyword="sample_period")
     times = data[:, time_col] if time_col is not None else None
     if times is not None and t_override is not None:
-        raise InputError.at(source, "duration", "the table has a time column; drop --duration")
+        raise InputError.at(source, "duration", "the table has a time column; drop the duration override",
+                            keyword="duration")
     duration = None
     if times is None:
         if t_override is None and default_duration is not None:
             t_override = default_duration
         if t_override is None:
-            raise InputError.at(source, "duration", "the table has no time column; give --duration")
-        duration = _number(t_override, source, "duration (--duration)", positive=True)
+            raise InputError.at(source, "duration", "the table has no time column; give a duration", keyword="duration")
+        duration = _number(t_override, source, "duration (override)", positive=True, keyword="duration")
     values = np.delete(data, time_col, axis=1) if time_col is not None else data
     knot_times = _finish_times(times, duration, values.shape[0], h, source)
-    return KnotTable(
+    return Knots(
         name=path.stem, units=units_override or "", joints=joints, values=values,
         times=knot_times, sample_period=h, source=source,
     )
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
 
 
 def load_knots(
@@ -543,7 +763,7 @@ def load_knots(
     duration: float | None = None,
     units: str | None = None,
     default_duration: float | None = None,
-) -> KnotTable:
+) -> Knots:
     """Read and validate a knot table.
 
     Parameters
@@ -563,7 +783,7 @@ def load_knots(
 
     Returns
     -------
-    KnotTable
+    Knots
 
     Raises
     ------
@@ -581,7 +801,7 @@ def load_knots(
     raise InputError(f"{path}: unknown knot file type {suffix or '(none)'!r}; use .yaml, .yml or .csv")
 
 
-def knots_yaml(table: KnotTable) -> str:
+def knots_yaml(table: Knots) -> str:
     """The table in the documented YAML schema (explicit times), e.g. after ``--fit-duration``.
 
     Values and times are written with 17 significant digits, so loading the

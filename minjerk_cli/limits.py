@@ -1,8 +1,8 @@
-"""Joint limits: violations of a planned trajectory, and the shortest duration that meets them.
+"""The shortest duration on the h grid that meets the joint limits.
 
 A limit is a position range and largest |velocity|, |acceleration| and
-|jerk| per joint (``limits:`` in the knot file).  No printing, no CLI
-imports.
+|jerk| per joint (``limits:`` in the knot file); violations are found by
+:func:`minjerk_cli.metrics.violations`.  No printing, no CLI imports.
 """
 
 from __future__ import annotations
@@ -15,60 +15,14 @@ from functools import reduce
 import numpy as np
 
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import JointLimits, KnotTable, seconds
+from minjerk_cli.knots import Knots, seconds
+from minjerk_cli.metrics import SCALING
 
-#: derivative quantity -> the power of 1/T it scales with for a shape fixed in normalized time
-SCALING = {"velocity": 1, "acceleration": 2, "jerk": 3}
-#: Largest number of re-plans --fit-duration may make.
+#: Largest number of re-plans a duration fit may make.
 MAX_FIT_PLANS = 60
 
 
-def violations(times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np.ndarray],
-               limits: JointLimits | None, joints: tuple[str, ...]) -> list[dict]:
-    """Every limit a trajectory breaks.
-
-    Parameters
-    ----------
-    times : ndarray, shape (N+1,)
-        [s].
-    samples : ndarray, shape (N+1, J)
-        [units].
-    derivatives : dict of str -> ndarray (N+1, J)
-        ``velocity``, ``acceleration``, ``jerk`` [units/s^k].
-    limits : JointLimits or None
-    joints : tuple of str
-
-    Returns
-    -------
-    list of dict
-        ``{joint, quantity, peak, limit, time}`` per violation: for position
-        ``peak`` is the extreme value beyond the range (``limit`` the bound it
-        crosses); for derivatives the largest magnitude.
-    """
-    if limits is None:
-        return []
-    out = []
-    for j, name in enumerate(joints):
-        col = samples[:, j]
-        if np.isfinite(limits.position_max[j]) and col.max() > limits.position_max[j]:
-            k = int(np.argmax(col))
-            out.append({"joint": name, "quantity": "position", "peak": float(col[k]),
-                        "limit": float(limits.position_max[j]), "time": seconds(times[k])})
-        if np.isfinite(limits.position_min[j]) and col.min() < limits.position_min[j]:
-            k = int(np.argmin(col))
-            out.append({"joint": name, "quantity": "position", "peak": float(col[k]),
-                        "limit": float(limits.position_min[j]), "time": seconds(times[k])})
-        for quantity in SCALING:
-            bound = getattr(limits, quantity)[j]
-            mag = np.abs(derivatives[quantity][:, j])
-            k = int(np.argmax(mag))
-            if np.isfinite(bound) and mag[k] > bound:
-                out.append({"joint": name, "quantity": quantity, "peak": float(mag[k]),
-                            "limit": float(bound), "time": seconds(times[k])})
-    return out
-
-
-def duration_step(knots: KnotTable) -> float:
+def duration_step(knots: Knots) -> float:
     """The smallest change of T that keeps every knot (scaled with T) on the ``h`` grid [s]."""
     index = [int(i) for i in knots.knot_index]
     g = reduce(math.gcd, index[1:], index[-1])
@@ -85,15 +39,15 @@ class FitResult:
     tried: list[dict]
 
 
-def fit_duration(knots: KnotTable, make_plan: Callable[[KnotTable], object]) -> FitResult:
+def fit_duration(knots: Knots, make_plan: Callable[[Knots], object]) -> FitResult:
     """The shortest duration on the grid for which the plan meets every limit.
 
     Parameters
     ----------
-    knots : KnotTable
+    knots : Knots
         With ``limits``; its knot times scale with the duration.
     make_plan : callable
-        ``make_plan(knots) -> Plan`` (the caller's solver and config).
+        ``make_plan(knots) -> Trajectory`` (the caller's method and config).
 
     Returns
     -------
@@ -112,7 +66,7 @@ def fit_duration(knots: KnotTable, make_plan: Callable[[KnotTable], object]) -> 
     Position limits do not scale with T and are refused if violated.
     """
     if knots.limits is None or not knots.limits.any():
-        raise InputError.at(knots.source, "limits", "--fit-duration needs joint limits in the knot file")
+        raise InputError.at(knots.source, "limits", "fitting the duration needs joint limits", keyword="fit_duration")
     step = duration_step(knots)
     tried: list[dict] = []
 
@@ -124,7 +78,8 @@ def fit_duration(knots: KnotTable, make_plan: Callable[[KnotTable], object]) -> 
     def attempt(k: int):
         if k not in cache:
             if len(cache) >= MAX_FIT_PLANS:
-                raise InputError(f"--fit-duration: no duration found after {MAX_FIT_PLANS} plans")
+                raise InputError(f"{knots.source}: fit_duration: no duration found after {MAX_FIT_PLANS} plans",
+                                 keyword="fit_duration")
             try:
                 table = knots.with_duration(duration(k))
             except InputError:  # too short for the grid (knots closer than 3 samples)
@@ -132,26 +87,26 @@ def fit_duration(knots: KnotTable, make_plan: Callable[[KnotTable], object]) -> 
                 tried.append({"duration": duration(k), "violations": None})
                 return cache[k]
             plan = make_plan(table)
-            # with --output-period the written trajectory must meet the limits too
-            bad = plan.report["violations"] + plan.report.get("output", {}).get("violations", [])
+            # with an output period the written trajectory must meet the limits too
+            bad = plan.violations
             tried.append({"duration": duration(k), "violations": len(bad)})
             cache[k] = (plan, bad)
         return cache[k]
 
     k0 = max(1, int(round(knots.duration / step)))
     plan0, bad0 = attempt(k0)
-    position = [v for v in bad0 if v["quantity"] == "position"]
+    position = [v for v in bad0 if v.quantity == "position"]
     if position:
         v = position[0]
-        raise InputError.at(knots.source, f"limits.{v['joint']}.position",
-                            f"the plan reaches {v['peak']:g} beyond {v['limit']:g} at t = {v['time']:g} s; "
+        raise InputError.at(knots.source, f"limits.{v.joint}.position",
+                            f"the plan reaches {v.peak:g} beyond {v.limit:g} at t = {v.time:g} s; "
                             "a position limit cannot be met by changing the duration")
     def scale_needed(bad: list) -> float:
         """Duration factor the T^-k scaling predicts for a plan's violations (1 when none scale)."""
         out = 1.0
         for v in bad:
-            if v["quantity"] in SCALING:
-                out = max(out, (v["peak"] / v["limit"]) ** (1.0 / SCALING[v["quantity"]]))
+            if v.quantity in SCALING:
+                out = max(out, (v.peak / v.limit) ** (1.0 / SCALING[v.quantity]))
         return out
 
     ratio = scale_needed(bad0) if bad0 else 0.0

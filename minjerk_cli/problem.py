@@ -15,28 +15,23 @@ third difference of Eq. (19), the jerk at ``t_i``.
 
 One :class:`Problem` serves all joints: the grid, the stencil and the
 constraint pattern depend only on the knot times and ``h``; the joints differ
-only in their knot values (the right-hand sides).
+only in their knot values (the right-hand sides).  The columns of a problem
+are the joints of one table, or of many tables on the same times (a batch,
+table-major: column ``b J + j``).
 """
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from minjerk_cli.errors import InputError
-from minjerk_cli.knots import KnotTable
+from minjerk_cli.knots import Knots
 
 #: Offsets and weights of the jerk stencil S_i (Eq. 20, corrected as in Eq. 22).
 STENCIL_OFFSETS = (-2, -1, 1, 2)
 STENCIL_WEIGHTS = (-1.0, 2.0, -2.0, 1.0)
-#: How many (N+1) x J float64 arrays a plan may hold at once (trajectory,
-#: derivatives, metrics and CSV formatting), used to refuse oversize problems
-#: before allocating anything.  Measured peak: about 7 (3.37 GiB for
-#: `plan --solver exact` at 10^7 x 6, docs/performance.md); 10 leaves a margin.
-WORKING_ARRAYS = 10
 
 
 def jerk_stencil(theta: np.ndarray) -> np.ndarray:
@@ -63,19 +58,24 @@ def jerk_stencil(theta: np.ndarray) -> np.ndarray:
     return out
 
 
-def available_memory() -> int:
-    """Bytes of memory available to this process (MemAvailable on Linux)."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return 8 << 30
+def discrete_cost(samples: np.ndarray, h: float) -> np.ndarray:
+    """Eq. (20)'s jerk cost ``1/2 sum (S_i/(2h^3))^2 h`` per column [units^2/s^5].
+
+    Parameters
+    ----------
+    samples : ndarray, shape (N+1, ...)
+        Trajectory samples [units].
+    h : float
+        Sample period [s].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(discrete_cost(np.zeros(10), 0.1))
+    0.0
+    """
+    s = jerk_stencil(samples)
+    return 0.5 * h * np.einsum("i...,i...->...", s, s) / (2.0 * h**3) ** 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,32 +84,37 @@ class Problem:
 
     Attributes
     ----------
-    knots : KnotTable
-        The validated table (names, units, values, times).
+    knots : Knots
+        The validated table (names, units, times, tolerance, limits).
     knot_index : ndarray of int, shape (L,)
         Sample index ``n_j`` of each knot; ``n_0 = 0``, ``n_{L-1} = N``.
+    columns : ndarray, shape (L, K)
+        Knot values of every column [units]: the table's values, or a batch
+        of B tables (K = B J).
     """
 
-    knots: KnotTable
+    knots: Knots
     knot_index: np.ndarray
+    columns: np.ndarray
 
     @classmethod
-    def from_knots(cls, knots: KnotTable, *, working_arrays: int = WORKING_ARRAYS) -> Problem:
-        """Build the problem, refusing one too large for this machine's memory."""
-        index = knots.knot_index
-        n_samples = int(index[-1]) + 1
-        need = n_samples * knots.n_joints * 8 * working_arrays
-        have = available_memory()
-        if need > 0.8 * have:
-            # the largest h that would fit, rounded to a friendly figure
-            h_ok = knots.sample_period * need / (0.8 * have)
-            raise InputError.at(
-                knots.source, "sample_period",
-                f"h = {knots.sample_period:g} s gives {n_samples:,} samples x {knots.n_joints} joints, "
-                f"about {need / 2**30:.1f} GiB of working memory, but {have / 2**30:.1f} GiB is available; "
-                f"use h >= {h_ok:.3g} s (and resample with --output-period if needed)",
-            )
-        return cls(knots=knots, knot_index=index)
+    def from_knots(cls, knots: Knots, values: np.ndarray | None = None) -> Problem:
+        """The problem for a table, or for ``values`` (B, L, J) of many tables on its times.
+
+        Examples
+        --------
+        >>> import minjerk_cli as mj
+        >>> k = mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.1)
+        >>> p = Problem.from_knots(k)
+        >>> p.n, p.n_knots, p.n_joints
+        (10, 2, 1)
+        """
+        if values is None:
+            cols = knots.values
+        else:
+            batch = np.asarray(values, dtype=float)
+            cols = np.ascontiguousarray(np.moveaxis(batch, 0, 1).reshape(batch.shape[1], -1))
+        return cls(knots=knots, knot_index=knots.knot_index, columns=cols)
 
     # -- sizes ------------------------------------------------------------
     @property
@@ -129,13 +134,29 @@ class Problem:
 
     @property
     def n_joints(self) -> int:
-        """J."""
-        return self.knots.n_joints
+        """K, the number of columns (the joints, times the tables of a batch)."""
+        return int(self.columns.shape[1])
+
+    @property
+    def batch(self) -> int:
+        """How many tables the columns hold."""
+        return self.n_joints // self.knots.n_joints
 
     @property
     def values(self) -> np.ndarray:
-        """Knot values, shape (L, J) [units]."""
-        return self.knots.values
+        """Knot values, shape (L, K) [units]."""
+        return self.columns
+
+    @property
+    def column_names(self) -> tuple[str, ...]:
+        """The joint name of every column."""
+        return self.knots.joints * self.batch
+
+    @property
+    def tolerance(self) -> np.ndarray | None:
+        """Tolerance bands per column, shape (L, K), or None."""
+        tol = self.knots.tolerance
+        return None if tol is None else np.tile(tol, (1, self.batch))
 
     @cached_property
     def times(self) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 
 from minjerk_cli.config import SCHEMA, merge, parse_assignment
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import KnotTable
+from minjerk_cli.knots import Knots
 
 #: A sweep of more values than this is almost certainly a typo in the step.
 MAX_VALUES = 1000
@@ -119,7 +119,7 @@ def parse_range(text: str) -> tuple[str, str, np.ndarray]:
 
 
 def sweep(
-    knots: KnotTable,
+    knots: Knots,
     config: dict,
     section: str,
     key: str,
@@ -132,7 +132,7 @@ def sweep(
 
     Parameters
     ----------
-    knots : KnotTable
+    knots : Knots
     config : dict
         Validated configuration; each value is merged over it (and
         validated like a ``--set``).
@@ -150,7 +150,7 @@ def sweep(
     -------
     SweepResult
     """
-    from minjerk_cli.plan import plan
+    from minjerk_cli.api import plan
 
     if joints:
         unknown = [j for j in joints if j not in knots.joints]
@@ -166,12 +166,12 @@ def sweep(
     for i, (value, cfg) in enumerate(zip(values, configs, strict=True)):
         if progress is not None:
             progress(index=i, total=len(values), value=float(value))
-        result = plan(knots, cfg, solver)
+        result = plan(knots, solver, config=cfg)
         s = result.score
         cost.append(s.cost[cols])
         rms.append(s.knot_error_rms[cols])
         worst.append(s.knot_error_max[cols])
-        converged.append(result.result.info.get("converged"))
+        converged.append(result.diagnostics.converged)
         infos.append(result.result.info)
     return SweepResult(
         key=f"{section}.{key}", solver=solver, units=knots.units, values=np.asarray(values, dtype=float),

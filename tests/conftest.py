@@ -36,13 +36,13 @@ STENCIL = ((-2, -1), (-1, 2), (1, -2), (2, 1))
 
 
 def make_table(knot_index, values, h: float = 0.1, source: str = "test.yaml"):
-    """A KnotTable with knots at the given sample indices (values (L,) or (L, J))."""
-    from minjerk_cli.knots import KnotTable
+    """A Knots table with knots at the given sample indices (values (L,) or (L, J))."""
+    from minjerk_cli.knots import Knots
 
     values = np.asarray(values, dtype=float)
     if values.ndim == 1:
         values = values[:, None]
-    return KnotTable(
+    return Knots(
         name="t", units="deg", joints=tuple(f"q{j + 1}" for j in range(values.shape[1])), values=values,
         times=np.asarray(knot_index, dtype=np.int64) * h, sample_period=h, source=source,
     )

@@ -39,8 +39,8 @@ def invoke(args) -> object:
     return CliRunner().invoke(app, [str(a) for a in args])
 
 
-def assert_input_error(result, pattern: str, out: Path) -> str:
-    """Exit 2, one ``minjerk: error:`` line matching ``pattern``, no traceback, nothing written.
+def assert_input_error(result, pattern: str, out: Path, status: int = 2) -> str:
+    """Exit ``status`` (2), one ``minjerk: error:`` line matching ``pattern``, no traceback, nothing written.
 
     Works for a CliRunner result and a CompletedProcess.
     """
@@ -48,7 +48,7 @@ def assert_input_error(result, pattern: str, out: Path) -> str:
     if code is None:
         code = result.returncode
     stderr, stdout = result.stderr, result.stdout
-    assert code == 2, f"exit {code}\nstdout: {stdout}\nstderr: {stderr}"
+    assert code == status, f"exit {code}\nstdout: {stdout}\nstderr: {stderr}"
     if hasattr(result, "exception"):  # CliRunner: only the clean exit, never an escaped exception
         assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
     assert "Traceback" not in stderr and "Traceback" not in stdout
@@ -127,7 +127,8 @@ BAD_TABLES = {
         r"knots\[1\]\[1\]: expected a finite number, got -inf"),
     "huge_integer_value": (
         dict(knots=("[0, 0]", "[10, 1" + "0" * 400 + "]", "[5, 5]")),
-        r"knots\[1\]\[1\]: expected a finite number, got 10{400}$"),
+        # a 401-digit value is elided in the middle: an error line stays short
+        r"knots\[1\]\[1\]: expected a finite number, got 10{10,}\.\.\.0{10,}$"),
     "one_knot": (
         dict(knots=("[0, 0]",)),
         r"knots: needs at least 2 knots \(start and end\), got 1"),
@@ -283,22 +284,22 @@ def test_problem_too_large_for_memory_is_refused_before_allocating(minjerk, writ
     assert_input_error(
         r,
         r"^minjerk: error: huge\.yaml: sample_period: h = 1e-09 s gives 1,000,000,000,001 samples x 2 joints, "
-        r"about [\d.]+ GiB of working memory, but [\d.]+ GiB is available; use h >= [\d.e+-]+ s",
-        out,
+        r"about [\d.]+ GiB of working memory, but this process can use [\d.]+ GiB; use h >= [\d.e+-]+ s",
+        out, status=3,
     )
     assert elapsed < 30, f"refusing took {elapsed:.1f} s: something was computed first"
 
 
 def test_problem_too_large_uses_the_machines_memory(monkeypatch, tmp_path):
     """The estimate compares with the memory available; a small machine refuses a fine grid of PUMA."""
-    from minjerk_cli import problem
+    from minjerk_cli import api
 
-    monkeypatch.setattr(problem, "available_memory", lambda: 1 << 30)
+    monkeypatch.setattr(api, "available_memory", lambda: 1 << 30)
     out = tmp_path / "out"
     r = invoke(["plan", PUMA, "--solver", "exact", "--sample-period", "1e-5", "--no-plots", "--out", out])
     line = assert_input_error(
         r, r"sample_period: h = 1e-05 s gives 3,500,001 samples x 6 joints, about 1\.6 GiB of working memory, "
-           r"but 1\.0 GiB is available; use h >= ([\d.e+-]+) s", out)
+           r"but this process can use 1\.0 GiB; use h >= ([\d.e+-]+) s", out, status=3)
     suggested = float(re.search(r"use h >= ([\d.e+-]+) s", line).group(1))
     assert suggested > 1e-5
 
@@ -306,7 +307,7 @@ def test_problem_too_large_uses_the_machines_memory(monkeypatch, tmp_path):
 def test_unknown_solver_subprocess(minjerk, tmp_path):
     out = tmp_path / "out"
     r = minjerk(["plan", PUMA, "--solver", "bogus", "--out", out], cwd=tmp_path)
-    assert_input_error(r, r"^minjerk: error: --solver: unknown solver 'bogus'; available: network, exact", out)
+    assert_input_error(r, r"^minjerk: error: method: unknown method 'bogus'; available: quintic, exact, network", out)
 
 
 # ---------------------------------------------------------------------------
@@ -340,11 +341,11 @@ def test_duration_off_the_grid_suggests_a_working_h(timing, knots, expect_m, wri
 
 
 @pytest.mark.parametrize("args, pattern", [
-    (["--sample-period", "0"], r"sample_period \(--sample-period\): must be positive, got 0\.0"),
-    (["--sample-period", "-0.5"], r"sample_period \(--sample-period\): must be positive, got -0\.5"),
-    (["--sample-period", "nan"], r"sample_period \(--sample-period\): expected a finite number, got nan"),
-    (["--sample-period", "inf"], r"sample_period \(--sample-period\): expected a finite number, got inf"),
-    (["--duration", "-1"], r"duration \(--duration\): must be positive, got -1\.0"),
+    (["--sample-period", "0"], r"sample_period \(override\): must be positive, got 0\.0 \(option --sample-period\)"),
+    (["--sample-period", "-0.5"], r"sample_period \(override\): must be positive, got -0\.5 \(option --sample-period\)"),
+    (["--sample-period", "nan"], r"sample_period \(override\): expected a finite number, got nan \(option --sample-period\)"),
+    (["--sample-period", "inf"], r"sample_period \(override\): expected a finite number, got inf \(option --sample-period\)"),
+    (["--duration", "-1"], r"duration \(override\): must be positive, got -1\.0 \(option --duration\)"),
     (["--duration", "36.1"], r"duration: T/\(\(L-1\)h\) = 36\.1/\(7\*0\.5\) = 10\.3143 samples per knot interval"),
 ], ids=["h0", "h-neg", "h-nan", "h-inf", "T-neg", "T-offgrid"])
 def test_bad_override(args, pattern, tmp_path):
@@ -358,7 +359,7 @@ def test_duration_override_refuses_explicit_times(tmp_path):
     path = ROOT / "sample_knots" / "unequal_spacing.yaml"
     out = tmp_path / "out"
     r = invoke(["plan", path, "--solver", "exact", "--duration", "16", "--out", out])
-    assert_input_error(r, rf"{re.escape(str(path))}: times: the file gives explicit knot times; drop --duration", out)
+    assert_input_error(r, rf"{re.escape(str(path))}: times: the file gives explicit knot times; drop the duration override", out)
 
 
 # ---------------------------------------------------------------------------
@@ -455,15 +456,15 @@ def test_csv_without_sample_period(write_file, tmp_path):
     out = tmp_path / "out"
     r = invoke(["plan", path, "--solver", "exact", "--duration", "2", "--out", out])
     assert_input_error(
-        r, rf"{re.escape(str(path))}: sample_period: a CSV knot table carries no sample period; give --sample-period",
+        r, rf"{re.escape(str(path))}: sample_period: a CSV knot table carries no sample period; give one \(option --sample-period\)",
         out)
 
 
 @pytest.mark.parametrize("text, args, pattern", [
     ("a,b\n0,0\n10,20\n5,5\n", ["--sample-period", "0.1"],
-     r"duration: the table has no time column; give --duration"),
+     r"duration: the table has no time column; give a duration \(option --duration\)"),
     ("time,a,b\n0,0,0\n1,10,20\n2,5,5\n", ["--sample-period", "0.1", "--duration", "2"],
-     r"duration: the table has a time column; drop --duration"),
+     r"duration: the table has a time column; drop the duration override"),
     ("a,b\n0,0\n10\n5,5\n", ["--sample-period", "0.1", "--duration", "2"],
      r"line 3: has 1 values but the header has 2 columns"),
     ("a,b\n0,0\n10,abc\n5,5\n", ["--sample-period", "0.1", "--duration", "2"],

@@ -62,7 +62,7 @@ def test_stale_outputs_of_an_earlier_run_are_removed(minjerk, tmp_path):
     assert minjerk(["plan", PUMA, "--out", out, "--format", "ros"], tmp_path).returncode == 0
     assert (out / "energy.png").exists() and (out / "trajectory.ros.yaml").exists()
     assert minjerk(["plan", PUMA, "--solver", "exact", "--out", out, "--no-plots"], tmp_path).returncode == 0
-    assert sorted(p.name for p in out.iterdir()) == ["report.json", "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["report.json", "trajectory.csv"]
 
 
 def test_network_output_at_controller_rate_is_rest_to_rest(minjerk, tmp_path):

@@ -81,7 +81,7 @@ def test_sample_tables_meet_every_constraint(name):
     # the residual before the fixed samples are snapped is reported, and small
     assert result.info["constraint_residual_max"] < 1e-9 * max(1.0, float(np.abs(table.values).max()))
     json.dumps(result.info)
-    assert get_solver("exact") is exact.solve
+    assert get_solver("exact").solve is exact.solve
 
 
 def test_no_feasible_perturbation_lowers_the_cost():

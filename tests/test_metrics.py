@@ -184,6 +184,8 @@ def test_score_of_the_exact_solution():
         np.testing.assert_array_equal(s.peak[name], np.abs(d[name]).max(axis=0))
         where = np.abs(d[name]).argmax(axis=0)
         np.testing.assert_array_equal(s.peak_time[name], where * p.h)
-    entries = metrics.joint_entries(s, table.joints)
+    from minjerk_cli.output.report import joint_entries
+
+    entries = joint_entries(s, table.joints)
     assert [e["name"] for e in entries] == list(table.joints)
     assert entries[0]["cost"] == pytest.approx(float(ref_cost(samples[:, 0], p.h)), rel=1e-12)

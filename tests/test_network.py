@@ -25,7 +25,7 @@ from minjerk_cli.config import load_config
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.knots import load_knots
 from minjerk_cli.metrics import discrete_cost
-from minjerk_cli.plan import plan
+from minjerk_cli.api import plan as api_plan
 from minjerk_cli.problem import Problem
 from minjerk_cli.solvers import exact
 from minjerk_cli.solvers import network as nw
@@ -435,7 +435,7 @@ def test_puma_restart_report(puma, puma_result):
 def test_puma_stopped_early_reports_true_knot_errors(puma):
     knots = load_knots(PUMA)
     config = simon("network.max_time=5")
-    planned = plan(knots, config, "network")
+    planned = api_plan(knots, "network", config=config)
     result = planned.result
     info = result.info
     assert info["converged"] is False
@@ -445,7 +445,7 @@ def test_puma_stopped_early_reports_true_knot_errors(puma):
     assert np.isfinite(samples).all()
     errors = samples[puma.knot_index] - puma.values
     assert np.abs(errors).max() > 1e-3  # really unconverged: the check below is not vacuous
-    joints = planned.report["joints"]
+    joints = planned.report()["joints"]
     for j, entry in enumerate(joints):
         assert entry["knot_error_max"] == pytest.approx(np.abs(errors[:, j]).max(), rel=1e-12)
         assert entry["knot_error_rms"] == pytest.approx(np.sqrt(np.mean(errors[:, j] ** 2)), rel=1e-12)

@@ -103,9 +103,10 @@ def network_puma(work) -> tuple[Path, dict]:
 def test_check_passes_with_exit_0(exact_puma, work):
     out, _ = exact_puma
     csv_path = out / "trajectory.csv"
-    r = run_minjerk(["check", csv_path, "--knots", PUMA, "--max-knot-error", "0.5", "--max-cost", "1000"], work)
+    r = run_minjerk(["check", csv_path, "--knots", PUMA, "--max-knot-error", "0.5", "--max-cost", "1000",
+                     "--cost", "paper"], work)
     assert r.returncode == 0, r.stderr
-    assert r.stdout == f"ok {csv_path}: knot error <= 0.5, cost <= 1000\n"
+    assert r.stdout == f"ok {csv_path}: knot error <= 0.5, paper cost <= 1000\n"
     r = run_minjerk(["check", csv_path, "--knots", PUMA, "--max-knot-error", "0", "-q"], work)
     assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
 
@@ -116,13 +117,14 @@ def test_check_failures_exit_1_one_line_each(exact_puma, work):
     r = run_minjerk(["check", csv_path, "--knots", PUMA, "--max-cost", "100"], work)
     assert r.returncode == 1, r.stderr
     lines = r.stdout.splitlines()
-    over = [j for j in report["joints"] if j["cost"] > 100]
+    # by default --max-cost gates the jerk a controller executes through the samples
+    over = [j for j in report["joints"] if j["cost_controller"] > 100]
     assert 0 < len(over) < 6
     assert len(lines) == len(over)
     for line, j in zip(lines, over, strict=True):
-        assert line.startswith(f"FAIL {csv_path}: {j['name']}: jerk cost ")
+        assert line.startswith(f"FAIL {csv_path}: {j['name']}: controller jerk cost ")
         figure = float(re.search(r"jerk cost (\S+)", line).group(1))
-        assert figure == pytest.approx(j["cost"], rel=1e-5)
+        assert figure == pytest.approx(j["cost_controller"], rel=1e-5)
         assert "--max-cost 100" in line
     # limits: pick-and-place at its own (too short) duration breaks every derivative limit
     lim_out = work / "check_limits"
@@ -154,7 +156,7 @@ def bad_csvs(exact_puma, work) -> dict[str, Path]:
     ("no criterion", r"give at least one criterion"),
     ("missing joint", r"missing_joint\.csv: header: no column for joint 'j6'"),
     ("uneven grid", r"uneven\.csv: time: needs a uniform sample grid"),
-    ("limits without limits", r"puma560\.yaml: limits: --limits: the knot file sets no joint limits"),
+    ("limits without limits", r"puma560\.yaml: limits: checking limits needs joint limits; the knot file sets none"),
     ("negative criterion", r"--max-knot-error: must be a number >= 0"),
 ])
 def test_check_bad_input_exits_2(case, pattern, bad_csvs, work):
@@ -494,11 +496,11 @@ def test_report_lists_every_limit_violation(variant, work):
 def test_limit_peaks_scale_with_the_duration():
     """A sanity check of the scaling fit_duration relies on: doubling T halves v, quarters a."""
     from minjerk_cli.config import defaults
-    from minjerk_cli.plan import plan as plan_lib
+    from minjerk_cli.api import plan as plan_lib
 
     table = load_knots(LIMITS)
-    a = plan_lib(table, defaults(), "exact").score
-    b = plan_lib(table.with_duration(8.0), defaults(), "exact").score
+    a = plan_lib(table, "exact", config=defaults()).score
+    b = plan_lib(table.with_duration(8.0), "exact", config=defaults()).score
     # the discrete shape changes with M (10 -> 20 samples per interval), so only roughly
     for q, power in (("velocity", 1), ("acceleration", 2), ("jerk", 3)):
         ratio = a.peak[q] / b.peak[q]

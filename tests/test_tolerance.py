@@ -27,12 +27,13 @@ from hypothesis import strategies as st
 
 from minjerk_cli import metrics
 from minjerk_cli.config import defaults
+from minjerk_cli.core.quadrature import continuous_gram
 from minjerk_cli.errors import InputError
 from minjerk_cli.knots import load_knots
 from minjerk_cli.metrics import continuous_cost, discrete_cost
 from minjerk_cli.problem import Problem
 from minjerk_cli.solvers import get_solver
-from minjerk_cli.solvers.exact import PiecewiseFactor
+from minjerk_cli.core.piecewise import PiecewiseFactor
 from minjerk_cli.splines.quintic import QuinticSpline
 
 SLOW = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -462,7 +463,7 @@ def test_jump_quadratic_tends_to_the_continuous_gram():
         factor = PiecewiseFactor(Problem.from_knots(table))
         hess, _ = factor.knot_quadratic(Problem.from_knots(table).fixed_values)
         n = table.n_knots
-        gram = metrics.continuous_gram(QuinticSpline(table.times, np.eye(n)))[1:-1, 1:-1]
+        gram = continuous_gram(QuinticSpline(table.times, np.eye(n)))[1:-1, 1:-1]
         assert np.abs(hess / (8 * h**5) - gram).max() < rtol * np.abs(gram).max()
         assert np.linalg.eigvalsh(hess).min() > 0
 

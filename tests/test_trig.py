@@ -302,7 +302,7 @@ def test_metrics_quadrature_on_random_tables(table):
 
 def test_solver_plugs_in(puma):
     problem = Problem.from_knots(puma)
-    result = solvers.solve(problem, "trig", defaults())
+    result = solvers.get_solver("trig")(problem, defaults())
     assert result.solver == "trig"
     assert result.samples.shape == (problem.n + 1, problem.n_joints)
     assert isinstance(result.continuous, TrigSpline)

@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import app
+from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import EXIT_FAILED, handle_errors, read_trajectory_input
 
 
@@ -19,14 +19,17 @@ def check_command(
     knots: Annotated[Path, typer.Option("--knots", "-k", help="The knot table to check against.", show_default=False)],
     max_knot_error: Annotated[Optional[float], typer.Option("--max-knot-error", help="Fail when any joint misses a knot by more than this [units].")] = None,
     max_cost: Annotated[Optional[float], typer.Option("--max-cost", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
+    cost_kind: Annotated[str, typer.Option("--cost", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
     limits: Annotated[bool, typer.Option("--limits", help="Fail on any violation of the knot file's joint limits.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No 'ok' line when everything holds.")] = False,
 ) -> None:
     """Check a trajectory against knots and limits: exit 0 when every criterion holds, 1 (one line per failure) when not."""
-    from minjerk_cli.assess import Criteria, assess, check
+    from minjerk_cli.assess import COST_KINDS, Criteria, assess, check
     from minjerk_cli.errors import InputError
 
-    criteria = Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits)
+    if cost_kind not in COST_KINDS:
+        raise InputError(f"--cost {cost_kind!r}: expected one of {', '.join(COST_KINDS)}")
+    criteria = Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind)
     if not criteria.any():
         raise InputError("check: give at least one criterion: --max-knot-error, --max-cost or --limits")
     for name, value in (("--max-knot-error", max_knot_error), ("--max-cost", max_cost)):
@@ -34,12 +37,14 @@ def check_command(
             raise InputError(f"{name}: must be a number >= 0, got {value!r}")
     times, values, columns, source = read_trajectory_input(trajectory)
     failures = check(assess(times, values, columns, knots, source), criteria)
-    for line in failures:
-        sys.stdout.write(f"FAIL {source}: {line}\n")
+    flags = {"max_knot_error": "--max-knot-error", "max_cost": "--max-cost"}
+    for f in failures:
+        bound = f" exceeds {flags[f.criterion]} {f.bound:g}" if f.bound is not None else ""
+        sys.stdout.write(f"FAIL {source}: {f.joint}: {f.what}{bound}\n")
     if failures:
         raise typer.Exit(EXIT_FAILED)
     if not quiet:
         held = [f"knot error <= {max_knot_error:g}" if max_knot_error is not None else None,
-                f"cost <= {max_cost:g}" if max_cost is not None else None,
+                f"{cost_kind} cost <= {max_cost:g}" if max_cost is not None else None,
                 "joint limits" if limits else None]
         sys.stdout.write(f"ok {source}: {', '.join(h for h in held if h)}\n")

@@ -19,6 +19,15 @@ from minjerk_cli.errors import MinjerkError
 from minjerk_cli.output.tables import compact as fmt
 
 EXIT_FAILED = 1
+#: Library arguments and the options of the commands that set them, for the hints in messages.
+OPTION_FOR = {
+    "sample_period": "--sample-period",
+    "duration": "--duration",
+    "knot_tolerance": "--tolerance",
+    "method": "--solver",
+    "output_period": "--output-period",
+    "fit_duration": "--fit-duration",
+}
 
 
 def fail(message: str, code: int) -> None:
@@ -26,6 +35,12 @@ def fail(message: str, code: int) -> None:
     sys.stderr.write(f"minjerk: error: {message}\n")
     sys.stderr.flush()
     raise typer.Exit(code)
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Library warnings as one ``minjerk: warning:`` line each (no source lines, no paths)."""
+    text = " ".join(str(message).split())
+    sys.stderr.write(f"minjerk: warning: {category.__name__}: {text[:300]}\n")
 
 
 def handle_errors(func: Callable) -> Callable:
@@ -37,14 +52,18 @@ def handle_errors(func: Callable) -> Callable:
 
         try:
             with warnings.catch_warnings():
-                # overflow and the like become NumericalError (non-finite results are checked),
-                # so library warnings would only break the one-line-on-stderr rule
-                warnings.simplefilter("ignore")
+                warnings.showwarning = _one_line_warning
                 return func(*args, **kwargs)
         except MinjerkError as exc:
-            fail(str(exc), exc.exit_code)
+            message = str(exc)
+            flag = OPTION_FOR.get(exc.keyword or "")
+            if flag and flag not in message:
+                message += f" (option {flag})"
+            fail(message, exc.exit_code)
+        except MemoryError:
+            fail("out of memory; use a larger sample period or fewer samples", 3)
         except OSError as exc:  # an output path that cannot be written, a vanished input
-            fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "), 2)
+            fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "), 3)
         except KeyboardInterrupt:
             fail("interrupted", 130)
 
@@ -67,15 +86,14 @@ def warn(message: str) -> None:
 
 
 def default_outdir(knots_path: Path) -> Path:
-    """``minjerk-out/<knot file stem>/``."""
-    return Path("minjerk-out") / knots_path.stem
+    """``minjerk-out/<knot file stem>/`` (the stem made a safe folder name)."""
+    from minjerk_cli.output.folder import child_folder, safe_folder_name
+
+    return child_folder(Path("minjerk-out"), safe_folder_name(knots_path.stem))
 
 
-def metrics_table(title: str, joints: Sequence[dict], units: str, violations: set | None = None):
-    """Rich table of the per-joint figures of a report's ``joints`` list.
-
-    ``violations`` holds (joint, quantity) pairs to mark with ``!``.
-    """
+def metrics_table(title: str, score, joints: Sequence[str], units: str, violations: Sequence = ()):
+    """Rich table of the per-joint figures of a Score; joints with a violated limit are marked ``!``."""
     from rich import box
     from rich.markup import escape
     from rich.table import Table
@@ -85,29 +103,29 @@ def metrics_table(title: str, joints: Sequence[dict], units: str, violations: se
                f"end = largest |v|,|a|,|j| at t = 0 and T; peaks [{unit}/s, /s², /s³]")
     table = Table(title=escape(title), title_justify="left", caption=escape(caption), caption_justify="left",
                   box=box.SIMPLE_HEAD)
-    continuous = any("cost_continuous" in j for j in joints)
+    continuous = score.cost_continuous is not None
     table.add_column("joint", no_wrap=True)
     table.add_column("cost", justify="right", no_wrap=True)
     if continuous:
         table.add_column("∫ cost", justify="right", no_wrap=True)
     for head in ("knot RMS", "knot max", "end", "peak v", "peak a", "peak j"):
         table.add_column(head, justify="right", no_wrap=True)
-    marks = violations or set()
-    for j in joints:
-        end = max(abs(x) for k in ("velocity", "acceleration", "jerk") for x in j["endpoint"][k])
+    marks = {(v.joint, v.quantity) for v in violations}
+    for j, name in enumerate(joints):
+        end = max(float(abs(score.endpoint[k][:, j]).max()) for k in ("velocity", "acceleration", "jerk"))
 
-        def cell(quantity: str, value: float, name: str = j["name"]) -> str:
+        def cell(quantity: str, value: float, name: str = name) -> str:
             text = fmt(value)
             return f"[bold red]{text} ![/]" if (name, quantity) in marks else text
 
-        name = f"[bold red]{escape(j['name'])} ![/]" if (j["name"], "position") in marks else escape(j["name"])
-        row = [name, fmt(j["cost"])]
+        label = f"[bold red]{escape(name)} ![/]" if (name, "position") in marks else escape(name)
+        row = [label, fmt(float(score.cost[j]))]
         if continuous:
-            row.append(fmt(j.get("cost_continuous", float("nan"))))
+            row.append(fmt(float(score.cost_continuous[j])))
         row += [
-            fmt(j["knot_error_rms"]), fmt(j["knot_error_max"]), fmt(end),
-            cell("velocity", j["peak"]["velocity"]), cell("acceleration", j["peak"]["acceleration"]),
-            cell("jerk", j["peak"]["jerk"]),
+            fmt(float(score.knot_error_rms[j])), fmt(float(score.knot_error_max[j])), fmt(end),
+            cell("velocity", float(score.peak["velocity"][j])), cell("acceleration", float(score.peak["acceleration"][j])),
+            cell("jerk", float(score.peak["jerk"][j])),
         ]
         table.add_row(*row)
     return table
@@ -194,6 +212,17 @@ def load_table(knots: Path, sample_period: float | None, duration: float | None,
 
     table = load_knots(knots, sample_period=sample_period, duration=duration)
     return table.with_tolerance(tolerance) if tolerance is not None else table
+
+
+def plan_options(solver: str, tolerance: float | None) -> None:
+    """Refuse flag combinations a method cannot honour, naming the flags, before any work."""
+    from minjerk_cli.errors import InputError
+    from minjerk_cli.solvers import get_solver, methods_with
+
+    spec = get_solver(solver)
+    if tolerance is not None and not spec.capabilities.tolerance_bands:
+        raise InputError(f"--tolerance: the {solver} solver does not use tolerance bands; "
+                         f"use --solver {' or '.join(methods_with('tolerance_bands'))}")
 
 
 def emit_table(fmt_name: str, columns: Sequence[str], rows: Sequence[Sequence[Any]], data: dict, rich_table) -> None:

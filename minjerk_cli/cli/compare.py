@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import app
+from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     ConfigOption,
     DurationOption,
@@ -47,11 +47,15 @@ def compare_command(
     from minjerk_cli.config import load_config
     from minjerk_cli.output.files import write_json, write_text
     from minjerk_cli.output.tables import to_csv
-    from minjerk_cli.solvers import get_solver
+    from minjerk_cli.cli.common import plan_options
 
     check_format(fmt_name)
     config = load_config(config_file, sets or ())
-    get_solver(solver)
+    plan_options(solver, None)
+    if out is not None:
+        from minjerk_cli.output.folder import check_target
+
+        check_target(out)
     table = load_table(knots, sample_period, duration, tolerance)
     with network_progress(not quiet) as progress:
         result = compare(table, config, solver, trig=trig, quintic=quintic, progress=progress)
@@ -68,8 +72,8 @@ def compare_command(
                          table.units)
     emit_table(fmt_name, columns, rows, data, lambda: _rich_table(result, out))
     for m, p in result.plans.items():
-        if p.result.info.get("converged") is False:
-            warn(f"the {m} solver did not converge: {p.result.info.get('reason', 'stopped early')}")
+        if p.diagnostics.converged is False:
+            warn(f"the {m} solver did not converge: {p.diagnostics.reason or 'stopped early'}")
 
 
 def _rich_table(result, out: Path | None):

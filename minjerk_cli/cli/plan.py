@@ -14,7 +14,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import app
+from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     EXIT_FAILED,
     console,
@@ -46,86 +46,34 @@ class PlanOptions:
     ros: bool = False
 
 
-#: Files a plan writes into its folder; stale ones from an earlier run are removed.
-OUTPUT_PATTERNS = ("trajectory.csv", "trajectory.ros.yaml", "report.json", "knots_fitted.yaml", "energy.png",
-                   "overview.png", "joint_*.png")
-
-
 def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=None):
-    """Load, plan (one core call) and write one knot file; ``outdir=None`` writes to stdout.
+    """Load, plan (one library call) and write one knot file; ``outdir=None`` writes to stdout.
 
-    Returns the Plan; raises MinjerkError on bad input or numerical trouble.
+    Returns the Trajectory; raises MinjerkError on bad input or numerical trouble.
     """
+    from minjerk_cli.api import plan
     from minjerk_cli.knots import load_knots
-    from minjerk_cli.output.csv import write_rows, write_trajectory
-    from minjerk_cli.output.files import write_json
-    from minjerk_cli.plan import plan_job
+    from minjerk_cli.output.writer import write_stream
 
     table = load_knots(knots, sample_period=options.sample_period, duration=options.duration, units=options.units)
     if outdir is not None:
         check_outdir(outdir)
-    result = plan_job(table, options.config, options.solver, tolerance=options.tolerance,
-                      output_period=options.output_period, fit_duration=options.fit_duration,
-                      knots_file=str(knots), progress=progress)
-    table = result.problem.knots
-    times, samples, derivs = result.written()
-    extra = derivs if options.derivatives else None
+    traj = plan(table, options.solver, config=options.config, knot_tolerance=options.tolerance,
+                output_period=options.output_period, fit_duration=options.fit_duration,
+                progress=progress, knots_file=str(knots))
     if outdir is None:
-        if options.ros:
-            from minjerk_cli.output.ros import write_ros_stream
-
-            write_ros_stream(sys.stdout, times, samples, derivs, table.joints)
-        else:
-            write_rows(sys.stdout, times, samples, table.joints, extra)
+        write_stream(traj, sys.stdout, ros=options.ros, derivatives=options.derivatives)
         sys.stdout.flush()
-        return result
-    outdir.mkdir(parents=True, exist_ok=True)
-    written = [outdir / "trajectory.csv", outdir / "report.json"]
-    write_trajectory(written[0], times, samples, table.joints, extra)
-    if options.ros:
-        from minjerk_cli.output.ros import write_ros
-
-        written.append(outdir / "trajectory.ros.yaml")
-        write_ros(written[-1], times, samples, derivs, table.joints)
-    write_json(written[1], result.report)
-    if options.fit_duration:
-        from minjerk_cli.knots import knots_yaml
-        from minjerk_cli.output.files import write_text
-
-        # the re-timed knots, so `minjerk check trajectory.csv --knots knots_fitted.yaml` works
-        written.append(outdir / "knots_fitted.yaml")
-        write_text(written[-1], knots_yaml(table))
-    if options.plots:
-        from minjerk_cli.output.plots import plot_energy, plot_trajectories
-
-        written += plot_trajectories(outdir, result.times, result.result.samples, table.times, table.values,
-                                     table.joints, table.units, f"{table.name} ({options.solver})")
-        traces = result.result.traces
-        if "energy" in traces:
-            written.append(plot_energy(outdir / "energy.png", traces["energy_time"], traces["energy"],
-                                       table.joints))
-    remove_stale(outdir, written)
-    return result
+    else:
+        traj.write(outdir, plots=options.plots, ros=options.ros, derivatives=options.derivatives)
+    return traj
 
 
 def check_outdir(outdir: Path) -> None:
     """Refuse an output folder that cannot be one, before any work."""
-    from minjerk_cli.errors import InputError
+    from minjerk_cli.output.folder import check_target
 
-    for parent in (outdir, *outdir.parents):
-        if parent.exists():
-            if not parent.is_dir():
-                raise InputError(f"--out {outdir}: {parent} exists and is not a folder")
-            break
-
-
-def remove_stale(outdir: Path, written: list[Path]) -> None:
-    """Delete our own output files left in ``outdir`` by an earlier run that this one did not write."""
-    keep = {p.resolve() for p in written}
-    for pattern in OUTPUT_PATTERNS:
-        for old in outdir.glob(pattern):
-            if old.resolve() not in keep and old.is_file():
-                old.unlink()
+    check_target(outdir)
 
 
 def _batch_member(args: tuple[Path, PlanOptions, Path]) -> dict:
@@ -134,18 +82,20 @@ def _batch_member(args: tuple[Path, PlanOptions, Path]) -> dict:
 
     knots, options, outdir = args
     try:
-        result = plan_file(knots, options, outdir)
+        traj = plan_file(knots, options, outdir)
     except MinjerkError as exc:
         message = str(exc)
         if not message.startswith(str(knots)):
             message = f"{knots}: {message}"  # numerical errors do not name the file themselves
         return {"file": str(knots), "ok": False, "message": message, "exit": exc.exit_code}
     except OSError as exc:
-        return {"file": str(knots), "ok": False, "message": f"{exc.filename or knots}: {exc.strerror}", "exit": 2}
-    joints = result.report["joints"]
-    return {"file": str(knots), "ok": True, "out": str(outdir), "samples": result.report["samples"],
-            "cost": sum(j["cost"] for j in joints), "knot_error_max": max(j["knot_error_max"] for j in joints),
-            "violations": len(result.report["violations"]), "converged": result.report["solver_info"].get("converged")}
+        return {"file": str(knots), "ok": False, "message": f"{exc.filename or knots}: {exc.strerror}", "exit": 3}
+    except MemoryError:
+        return {"file": str(knots), "ok": False, "message": f"{knots}: out of memory", "exit": 3}
+    score = traj.score
+    return {"file": str(knots), "ok": True, "out": str(outdir), "samples": int(traj.times.size),
+            "cost": float(score.cost.sum()), "knot_error_max": float(score.knot_error_max.max()),
+            "violations": len(traj.violations), "converged": traj.diagnostics.converged}
 
 
 def expand_inputs(paths: list[Path]) -> list[Path]:
@@ -165,15 +115,17 @@ def expand_inputs(paths: list[Path]) -> list[Path]:
 
 
 def batch_folders(files: list[Path], base: Path) -> list[Path]:
-    """One distinct output folder per file: its stem, then stem_suffix, then stem_suffix_2, ..."""
-    stems = [f.stem for f in files]
+    """One distinct output folder per file, always inside ``base``: its sanitized stem, then stem_suffix, ..."""
+    from minjerk_cli.output.folder import child_folder, safe_folder_name
+
+    stems = [safe_folder_name(f.stem) for f in files]
     out: list[Path] = []
-    for f in files:
-        name = f.stem if stems.count(f.stem) == 1 else f"{f.stem}_{f.suffix.lstrip('.')}"
+    for f, stem in zip(files, stems, strict=True):
+        name = stem if stems.count(stem) == 1 else safe_folder_name(f"{stem}_{f.suffix.lstrip('.')}")
         candidate, k = name, 2
         while base / candidate in out:
             candidate, k = f"{name}_{k}", k + 1
-        out.append(base / candidate)
+        out.append(child_folder(base, candidate))
     return out
 
 
@@ -198,14 +150,14 @@ def plan_command(
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
+    from minjerk_cli.cli.common import plan_options
     from minjerk_cli.config import load_config
     from minjerk_cli.errors import InputError
-    from minjerk_cli.solvers import get_solver
 
     if fmt_name not in TRAJECTORY_FORMATS:
         raise InputError(f"--format {fmt_name!r}: expected one of {', '.join(TRAJECTORY_FORMATS)}")
     config = load_config(config_file, sets or ())
-    get_solver(solver)  # an unknown name fails before any work
+    plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
     options = PlanOptions(solver=solver, config=config, plots=plots, derivatives=derivatives,
                           sample_period=sample_period, duration=duration, units=units, tolerance=tolerance,
                           output_period=output_period, fit_duration=fit_duration, ros=fmt_name == "ros")
@@ -221,29 +173,25 @@ def plan_command(
     to_stdout = out == "-"
     outdir = None if to_stdout else (Path(out) if out else default_outdir(path))
     with network_progress(not quiet) as progress:
-        result = plan_file(path, options, outdir, progress)
-    report = result.report
-    info = report["solver_info"]
-    if info.get("converged") is False:
-        warn(f"the {solver} solver did not converge: {info.get('reason', 'stopped early')}")
-    for v in report["violations"]:
-        warn(f"limit: {v['joint']} {v['quantity']} reaches {v['peak']:.6g} at t = {v['time']:g} s "
-             f"(limit {v['limit']:g})")
-    for v in report.get("output", {}).get("violations", []):
-        warn(f"limit at --output-period {report['output']['period']:g} s: {v['joint']} {v['quantity']} "
-             f"reaches {v['peak']:.6g} at t = {v['time']:g} s (limit {v['limit']:g})")
-    if "fit_duration" in report:
-        fit = report["fit_duration"]
-        warn(f"--fit-duration: planned with T = {fit['duration']:g} s (was {fit['original_duration']:g} s)")
+        traj = plan_file(path, options, outdir, progress)
+    diag = traj.diagnostics
+    if diag.converged is False:
+        warn(f"the {solver} solver did not converge: {diag.reason or 'stopped early'}")
+    for v in traj.score.violations:
+        warn(f"limit: {v.joint} {v.quantity} reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})")
+    if traj.output is not None:
+        for v in traj.output_violations:
+            warn(f"limit at --output-period {traj.output.period:g} s: {v.joint} {v.quantity} "
+                 f"reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})")
+    if traj.fit is not None:
+        warn(f"--fit-duration: planned with T = {traj.fit.duration:g} s (was {traj.fit.original_duration:g} s)")
     if not quiet:
-        table = result.problem.knots
+        table = traj.knots
         where = "" if to_stdout else f" -> {outdir}"
-        marks = {(v["joint"], v["quantity"])
-                 for v in report["violations"] + report.get("output", {}).get("violations", [])}
-        rate = f", written at {report['output']['period']:g} s" if "output" in report else ""
+        rate = f", written at {traj.output.period:g} s" if traj.output is not None else ""
         console(stderr=to_stdout).print(metrics_table(
-            f"{table.name}: {solver} solver, {report['samples']} samples at h = {table.sample_period:g} s{rate}{where}",
-            report["joints"], table.units, marks))
+            f"{table.name}: {solver} solver, {traj.times.size} samples at h = {table.sample_period:g} s{rate}{where}",
+            traj.score, table.joints, table.units, traj.violations))
 
 
 def _run_batch(files: list[Path], options: PlanOptions, base: Path, jobs: int, quiet: bool) -> int:

@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import app
+from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import console, handle_errors, metrics_table, read_trajectory_input
 
 
@@ -23,18 +23,19 @@ def report_command(
     """Score a trajectory CSV against knots: jerk cost, knot errors, end derivatives, peaks, limits."""
     from minjerk_cli.assess import assess
     from minjerk_cli.cli.common import check_format
-    from minjerk_cli.output.files import to_json, write_json
+    from minjerk_cli.output.files import to_json
+    from minjerk_cli.output.folder import publish_single
 
     check_format(fmt_name, ("table", "json"))
     times, values, columns, source = read_trajectory_input(trajectory)
-    plan = assess(times, values, columns, knots, source)
-    report = plan.report
+    traj = assess(times, values, columns, knots, source)
+    text = to_json(traj.report(), source=str(out) if out is not None else "report")
     if out is not None:
-        write_json(out, report)
+        publish_single(out, lambda tmp: tmp.write_text(text, encoding="utf-8"),
+                       same_as=None if trajectory == "-" else Path(trajectory))
     if fmt_name == "json":
-        sys.stdout.write(to_json(report))
+        sys.stdout.write(text)
         return
-    table = plan.problem.knots
-    marks = {(v["joint"], v["quantity"]) for v in report["violations"]}
-    console().print(metrics_table(f"{source} against {knots}: {report['samples']} samples at h = {table.sample_period:g} s",
-                                  report["joints"], table.units, marks))
+    table = traj.knots
+    console().print(metrics_table(f"{source} against {knots}: {traj.times.size} samples at h = {table.sample_period:g} s",
+                                  traj.score, table.joints, table.units, traj.violations))

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from minjerk_cli.cli import app
+from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import handle_errors, read_trajectory_input
 
 
@@ -25,6 +25,7 @@ def resample_command(
 
     from minjerk_cli.assess import sample_period, trajectory_columns
     from minjerk_cli.output.csv import write_rows, write_trajectory
+    from minjerk_cli.output.folder import publish_single
     from minjerk_cli.resample import resample
 
     times, values, columns, source = read_trajectory_input(trajectory)
@@ -40,7 +41,8 @@ def resample_command(
     if out == "-":
         write_rows(sys.stdout, result.times, result.samples, joints, extra)
     else:
-        write_trajectory(Path(out), result.times, result.samples, joints, extra)
+        publish_single(Path(out), lambda tmp: write_trajectory(tmp, result.times, result.samples, joints, extra),
+                       same_as=None if trajectory == "-" else Path(trajectory))
     sys.stderr.write(f"minjerk: resampled {times.size} -> {result.times.size} samples at {period:g} s: "
                      f"{result.method}\n")
 

@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import app
+from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     ConfigOption,
     DurationOption,
@@ -45,15 +45,18 @@ def sweep_command(
     from minjerk_cli.config import load_config
     from minjerk_cli.output.files import write_json, write_text
     from minjerk_cli.output.tables import to_csv
-    from minjerk_cli.solvers import get_solver
+    from minjerk_cli.cli.common import plan_options
     from minjerk_cli.sweep import SweepResult, parse_range, sweep
 
     check_format(fmt_name)
     config = load_config(config_file, sets or ())
     section, key, values = parse_range(set_range)
-    get_solver(solver)
+    plan_options(solver, tolerance)
     table = load_table(knots, sample_period, duration, tolerance)
     outdir = out if out is not None else default_outdir(knots) / "sweep"
+    from minjerk_cli.output.folder import check_target
+
+    check_target(outdir)
 
     result = sweep(table, config, section, key, values, solver, joint)
     rows = result.rows()

@@ -1,56 +1,62 @@
-"""Interchangeable solvers, one module per method, one signature.
+"""Interchangeable methods behind one protocol (:class:`~minjerk_cli.solvers.base.SolverSpec`).
 
-Every solver is ``solve(problem, config, *, progress=None) -> Result``;
-``progress``, when given, is called by long-running solvers as
-``progress(**fields)`` (the CLI turns it into a progress bar).  The registry maps a
-name to ``"module:function"`` and imports the module only when the solver is
-used, so listing solvers (``minjerk --help``) stays cheap.
+Every method lives in its own module, which defines ``SOLVER``: its name, a
+summary, the capabilities it declares and ``solve(problem, config)``.  The
+registry maps a name to its module and imports it only when the method is
+used, so ``minjerk --help`` stays cheap.  Which methods can do what is read
+from their declared capabilities, never from lists kept elsewhere.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from importlib import import_module
 from typing import TYPE_CHECKING
 
 from minjerk_cli.errors import InputError
 
 if TYPE_CHECKING:
-    from minjerk_cli.problem import Problem
-    from minjerk_cli.solvers.base import Result
+    from minjerk_cli.solvers.base import SolverSpec
 
-#: name -> "module:function"; the order is the order shown to users.
+__all__ = ["REGISTRY", "get_solver", "methods_with"]
+
+#: name -> module defining ``SOLVER``; the order is the order shown to users.
 REGISTRY: dict[str, str] = {
-    "network": "minjerk_cli.solvers.network:solve",
-    "exact": "minjerk_cli.solvers.exact:solve",
-    "quintic": "minjerk_cli.solvers.quintic:solve",
-    "trig": "minjerk_cli.solvers.trig:solve",
-    "tolerance": "minjerk_cli.solvers.tolerance:solve",
-    "soft": "minjerk_cli.solvers.soft:solve",
+    "quintic": "minjerk_cli.solvers.quintic",
+    "exact": "minjerk_cli.solvers.exact",
+    "network": "minjerk_cli.solvers.network",
+    "trig": "minjerk_cli.solvers.trig",
+    "tolerance": "minjerk_cli.solvers.tolerance",
+    "soft": "minjerk_cli.solvers.soft",
 }
 
 
-def available() -> list[str]:
-    """Names of every registered solver."""
-    return list(REGISTRY)
-
-
-def get_solver(name: str) -> Callable[[Problem, dict], Result]:
-    """The ``solve`` function registered under ``name``.
+def get_solver(name: str) -> SolverSpec:
+    """The method registered under ``name``.
 
     Raises
     ------
     InputError
         For an unknown name, listing the known ones.
+
+    Examples
+    --------
+    >>> get_solver("quintic").capabilities.continuous
+    True
     """
     try:
-        target = REGISTRY[name]
-    except KeyError:
-        raise InputError(f"--solver: unknown solver {name!r}; available: {', '.join(REGISTRY)}") from None
-    module, func = target.split(":")
-    return getattr(import_module(module), func)
+        module = REGISTRY[name]
+    except (KeyError, TypeError):
+        raise InputError(f"method: unknown method {name!r}; available: {', '.join(REGISTRY)}",
+                         keyword="method") from None
+    return import_module(module).SOLVER
 
 
-def solve(problem: Problem, name: str, config: dict, progress=None) -> Result:
-    """Run the solver ``name`` on ``problem`` with the validated ``config``."""
-    return get_solver(name)(problem, config, progress=progress)
+def methods_with(capability: str) -> list[str]:
+    """Names of the methods declaring ``capability`` (a field of Capabilities).
+
+    Examples
+    --------
+    >>> methods_with("continuous")
+    ['quintic', 'trig']
+    """
+    return [name for name in REGISTRY if getattr(get_solver(name).capabilities, capability)]

@@ -1,26 +1,154 @@
-"""The one result type every solver returns."""
+"""The solver protocol: what every method declares, takes and returns.
+
+A method is a :class:`SolverSpec`: its name, a one-line summary, the
+:class:`Capabilities` it supports and its ``solve`` function.  The registry
+(:mod:`minjerk_cli.solvers`) reads the capabilities; nothing else keeps lists
+of which method can do what.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
 import numpy as np
 
 from minjerk_cli.problem import Problem
 
+__all__ = ["Capabilities", "SolverSpec", "Diagnostics", "Result", "Continuous"]
+
 
 class Continuous(Protocol):
     """A trajectory defined at every time (splines).
 
     ``rep(t, nu)`` returns the ``nu``-th time derivative at times ``t``
-    [s], shape (len(t), J), in units/s^nu; ``rep.breakpoints`` are the times
+    [s], shape (len(t), K), in units/s^nu; ``rep.breakpoints`` are the times
     where the pieces meet (the knot times), so integrals can be split there.
     """
 
     breakpoints: np.ndarray
 
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a method supports.
+
+    Attributes
+    ----------
+    tolerance_bands : bool
+        Uses the knot table's tolerance bands (moves knots inside them).
+    continuous : bool
+        Has a continuous form: exact derivatives at any time, any output rate.
+    boundary_states : bool
+        Honours non-rest start and end velocity and acceleration.
+    progress : bool
+        Reports progress during long runs (takes a ``progress`` callback).
+    discrete : bool
+        Solves the paper's discrete problem on the ``h`` grid (Eq. 20).
+    """
+
+    tolerance_bands: bool = False
+    continuous: bool = False
+    boundary_states: bool = False
+    progress: bool = False
+    discrete: bool = False
+
+    def names(self) -> list[str]:
+        """The capabilities that are on, by field name."""
+        return [f.name for f in fields(self) if getattr(self, f.name)]
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """One registered method.
+
+    Attributes
+    ----------
+    name : str
+    summary : str
+        One line for tables and help.
+    capabilities : Capabilities
+    solve : callable
+        ``solve(problem, config) -> Result``, plus ``progress=`` when
+        ``capabilities.progress``.
+    """
+
+    name: str
+    summary: str
+    capabilities: Capabilities
+    solve: Callable[..., Result]
+
+    def __call__(self, problem: Problem, config: dict, *, progress: Callable | None = None) -> Result:
+        """Run the method (``progress`` is passed only to methods that report it)."""
+        if self.capabilities.progress:
+            return self.solve(problem, config, progress=progress)
+        return self.solve(problem, config)
+
+
+@dataclass(eq=False)
+class Diagnostics:
+    """What a solver says about its own run.
+
+    Attributes
+    ----------
+    method : str
+        How the solve was done, in words.
+    converged : bool or None
+        For iterative methods; ``None`` for direct ones (always exact).
+    reason : str or None
+        Why an iterative method stopped short.
+    constraint_residual : float or None
+        Largest deviation of a constrained sample before it was snapped [units].
+    knots_on_bound : list
+        Interior knots on a tolerance-band edge (:class:`~minjerk_cli.core.bounded.BoundKnot`).
+    network_time : float or None
+        Network time at the end of the first run (the network).
+    steps : int or None
+        Integrator steps of the first run.
+    restarts : int
+        Annealing restarts run after the first.
+    distance_to_optimum : ndarray or None, shape (K,)
+        Largest ``|theta - theta*|`` per column against the exact fixed point [units].
+    details : dict
+        Further JSON-ready, method-specific figures (the report's ``solver_info``).
+    """
+
+    method: str
+    converged: bool | None = None
+    reason: str | None = None
+    constraint_residual: float | None = None
+    knots_on_bound: list = field(default_factory=list)
+    network_time: float | None = None
+    steps: int | None = None
+    restarts: int = 0
+    distance_to_optimum: np.ndarray | None = None
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self, columns: tuple[str, ...]) -> dict[str, Any]:
+        """JSON-ready form (the report's ``solver_info``); ``columns`` names the columns."""
+        out: dict[str, Any] = {"method": self.method}
+        if self.converged is not None:
+            out["converged"] = bool(self.converged)
+        if self.reason is not None:
+            out["reason"] = self.reason
+        if self.constraint_residual is not None:
+            out["constraint_residual_max"] = float(self.constraint_residual)
+        if self.network_time is not None:
+            out["network_time"] = float(self.network_time)
+        if self.steps is not None:
+            out["steps"] = int(self.steps)
+        if self.distance_to_optimum is not None:
+            out["distance_to_optimum"] = [float(v) for v in self.distance_to_optimum]
+        out.update(self.details)
+        if self.knots_on_bound or "tolerance_max" in self.details:
+            out["knots_on_bound"] = [
+                {"joint": columns[b.column], "knot": b.knot, "time": b.time, "side": b.side,
+                 "value": b.value, "offset": b.offset} for b in self.knots_on_bound]
+            out["knots_on_bound_count"] = len(self.knots_on_bound)
+        return out
 
 
 @dataclass(eq=False)
@@ -33,15 +161,14 @@ class Result:
         The registry name of the method.
     problem : Problem
         The problem it solved (grid, knots, constraints).
-    samples : ndarray, shape (N+1, J)
+    samples : ndarray, shape (N+1, K)
         The trajectory on the ``h`` grid [units]; never contains NaN.
-    info : dict
-        JSON-serialisable diagnostics (the report's ``solver_info``).
+    diagnostics : Diagnostics
     continuous : Continuous or None
         The method's continuous form, where it has one.
     traces : dict of str -> ndarray
         Larger diagnostics kept out of the JSON (e.g. the network energy).
-    knot_targets : ndarray, shape (L, J), or None
+    knot_targets : ndarray, shape (L, K), or None
         Where the method put the knots when it may move them (tolerance
         bands, soft knots); ``None`` means the knot table's values.
     """
@@ -49,7 +176,12 @@ class Result:
     solver: str
     problem: Problem
     samples: np.ndarray
-    info: dict[str, Any] = field(default_factory=dict)
+    diagnostics: Diagnostics
     continuous: Continuous | None = None
     traces: dict[str, np.ndarray] = field(default_factory=dict)
     knot_targets: np.ndarray | None = None
+
+    @property
+    def info(self) -> dict[str, Any]:
+        """The JSON-ready solver information (typed fields and details merged)."""
+        return self.diagnostics.to_dict(self.problem.column_names)

@@ -58,11 +58,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from minjerk_cli import metrics
 from minjerk_cli.errors import InputError, NumericalError
-from minjerk_cli.knots import seconds
-from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Result
+from minjerk_cli.problem import Problem, discrete_cost
+from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
 
 #: |1 + z + z^2/2 + z^3/6 + z^4/24| = 1 on the negative real axis at z = -RK4_REAL_LIMIT.
 RK4_REAL_LIMIT = 2.785293563405282
@@ -499,7 +497,7 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
     all_theta = np.stack([s[:n] for s in states])              # (R+1, n, J)
     samples = _samples(problem, np.concatenate(list(all_theta), axis=1)).reshape(problem.n + 1, len(states), joints)
     samples = np.moveaxis(samples, 1, 0)                        # (R+1, N+1, J)
-    cost = np.stack([metrics.discrete_cost(s, problem.h) for s in samples])
+    cost = np.stack([discrete_cost(s, problem.h) for s in samples])
     kerr = samples[:, problem.knot_index] - problem.values[None]
     g_max = np.stack([np.max(np.abs(s[problem.constraint_index] - problem.constraint_values), axis=0) for s in samples])
     for i, entry in enumerate(runs):
@@ -529,10 +527,7 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
         "init": init_used,
         "lambda_initial": params["lambda_initial"],
         "tolerance": params["tolerance"],
-        "converged": converged,
-        "network_time": seconds(first.time),
-        "steps": first.steps,
-        "converged_time": [None if math.isnan(x) else seconds(x) for x in first.converged_time],
+        "converged_time": [None if math.isnan(x) else _clean_time(x) for x in first.converged_time],
         "final_residuals": {
             "dtheta_max": np.max(np.abs(dtheta), axis=0).tolist(),
             "g_max": np.max(np.abs(g), axis=0).tolist(),
@@ -544,11 +539,29 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
         "best_restart": {name: int(best[j]) for j, name in enumerate(problem.knots.joints)},
         "restart_cost_spread": (cost.max(axis=0) - cost.min(axis=0)).tolist(),
     }
+    reason = None
     if not converged:
-        info["reason"] = (f"stopped at network.max_time = {params['max_time']:g} before max|dtheta/dt| and "
+        reason = (f"stopped at network.max_time = {params['max_time']:g} before max|dtheta/dt| and "
                           f"max|g| fell below network.tolerance = {params['tolerance']:g} (the network's slowest decay rate "
                           f"falls like M^-6, with M = {int(problem.interval_samples.max())} samples per knot "
                           "interval here); raise network.max_time, or use --solver exact for the same fixed "
                           "point at any sampling rate")
-    return Result(solver="network", problem=problem, samples=np.ascontiguousarray(chosen), info=info,
+    diagnostics = Diagnostics(
+        method=info.pop("propagation"), converged=converged, reason=reason,
+        network_time=_clean_time(first.time), steps=int(first.steps), restarts=restarts, details=info,
+    )
+    return Result(solver="network", problem=problem, samples=np.ascontiguousarray(chosen), diagnostics=diagnostics,
                   traces={"energy_time": first.trace_time, "energy": first.trace_energy})
+
+
+def _clean_time(t: float) -> float:
+    """Network time without the last-bit noise of ``steps * step`` (1577.0000000000002)."""
+    return round(float(t), 9)
+
+
+SOLVER = SolverSpec(
+    name="network",
+    summary="the paper's Platt-Barr network (Eq. 24): RK4 or an implicit integrator, annealing restarts",
+    capabilities=Capabilities(progress=True, discrete=True),
+    solve=solve,
+)

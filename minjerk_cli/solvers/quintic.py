@@ -12,74 +12,105 @@ from __future__ import annotations
 
 import numpy as np
 
-from minjerk_cli import metrics
+from minjerk_cli.core.bounded import bands, bounded_quadratic, on_bound
+from minjerk_cli.core.quadrature import continuous_gram
 from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Result
+from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
 from minjerk_cli.splines.quintic import QuinticSpline
 
-METHOD = "scipy.interpolate.make_interp_spline, k=5, zero end velocity and acceleration"
+METHOD = "scipy.interpolate.make_interp_spline, k=5, given end velocity and acceleration"
 
 
-def banded_knot_values(times: np.ndarray, values: np.ndarray, lower: np.ndarray, upper: np.ndarray
-                       ) -> tuple[np.ndarray, list[str]]:
+def banded_knot_values(times: np.ndarray, values: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                       start: tuple | None = None, end: tuple | None = None) -> tuple[np.ndarray, list[str]]:
     """Knot values inside ``[lower, upper]`` that minimize the quintic spline's jerk integral.
 
     Parameters
     ----------
     times : ndarray, shape (L,)
         Knot times [s].
-    values : ndarray, shape (L, J)
+    values : ndarray, shape (L, K)
         Knot values [units]; the end rows are kept.
-    lower, upper : ndarray, shape (L-2, J)
+    lower, upper : ndarray, shape (L-2, K)
         Bands of the interior knots [units].
+    start, end : tuple of ndarray (K,), optional
+        End velocity and acceleration (default at rest).
 
     Returns
     -------
-    values : ndarray, shape (L, J)
+    values : ndarray, shape (L, K)
     status : list of str
     """
-    from minjerk_cli.solvers.tolerance import bounded_quadratic
+    n, k = values.shape
+    # the spline is affine in its knot values: L unit splines (ends at rest) plus, per column,
+    # the spline with zero knot values carrying that column's end states
+    basis_values = np.zeros((n, n + k))
+    basis_values[:, :n] = np.eye(n)
+    zero = np.zeros(n + k)
 
-    n = times.size
-    gram = metrics.continuous_gram(QuinticSpline(times, np.eye(n)))
+    def states(state: tuple | None) -> tuple | None:
+        if state is None:
+            return None
+        return tuple(np.concatenate([zero[:n], np.asarray(s, dtype=float)]) for s in state)
+
+    gram = continuous_gram(QuinticSpline(times, basis_values, states(start), states(end)))
     gram = 0.5 * (gram + gram.T)
     inner = np.arange(1, n - 1)
     ends = np.array([0, n - 1])
-    # 1/2 v^T Q v with the ends fixed: Hessian Q_II, gradient Q_IE v_E (a constant drops out)
+    # 1/2 v^T Q v with the ends fixed: Hessian Q_II, gradient Q_IE v_E + Q_I,psi (a constant drops out)
     hess = gram[np.ix_(inner, inner)]
-    grad = gram[np.ix_(inner, ends)] @ values[ends]
+    grad = gram[np.ix_(inner, ends)] @ values[ends] + gram[np.ix_(inner, n + np.arange(k))]
     x, status = bounded_quadratic(hess, grad, lower, upper)
     out = values.copy()
     out[1:-1] = x
     return out, status
 
 
-def solve(problem: Problem, config: dict, *, progress=None) -> Result:
-    """Sample the quintic spline through the knots (zero end velocity and acceleration).
+def _end_states(problem: Problem) -> tuple[tuple | None, tuple | None]:
+    """Start and end (velocity, acceleration) per column, or None at rest."""
+    knots = problem.knots
+    reps = problem.batch
+
+    def tiled(state):
+        if state.at_rest:
+            return None
+        return np.tile(state.velocity, reps), np.tile(state.acceleration, reps)
+
+    return tiled(knots.start), tiled(knots.end)
+
+
+def solve(problem: Problem, config: dict) -> Result:
+    """Sample the quintic spline through the knots (given end velocity and acceleration).
 
     Returns
     -------
     Result
-        ``samples`` (N+1, J) [units], ``continuous`` the spline; with
-        tolerance bands, ``knot_targets`` (L, J) the chosen knot values.
+        ``samples`` (N+1, K) [units], ``continuous`` the spline; with
+        tolerance bands, ``knot_targets`` (L, K) the chosen knot values.
     """
     knots = problem.knots
-    values, info, targets = problem.values, {"method": METHOD}, None
-    if knots.tolerance is not None and knots.n_knots > 2:
-        from minjerk_cli.solvers.tolerance import bands, on_bound
-
+    start, end = _end_states(problem)
+    values, targets = problem.values, None
+    diagnostics = Diagnostics(method=METHOD)
+    if problem.tolerance is not None and knots.n_knots > 2:
         lower, upper = bands(problem)
-        values, status = banded_knot_values(knots.times, problem.values, lower, upper)
-        hits = on_bound(problem, values[1:-1], lower, upper)
+        values, status = banded_knot_values(knots.times, problem.values, lower, upper, start, end)
         targets = values
-        info.update({
+        diagnostics.knots_on_bound = on_bound(problem, values[1:-1], lower, upper)
+        diagnostics.details.update({
             "knot_values": "chosen inside the tolerance bands to minimize 1/2 int jerk^2 dt (BVLS)",
             "tolerance_max": float(np.max(knots.tolerance)),
-            "knots_on_bound": hits,
-            "knots_on_bound_count": len(hits),
             "knot_offset_max": np.max(np.abs(values - problem.values), axis=0).tolist(),
             "status": status,
         })
-    spline = QuinticSpline(knots.times, values)
+    spline = QuinticSpline(knots.times, values, start, end)
     return Result(solver="quintic", problem=problem, samples=spline(problem.times), continuous=spline,
-                  info=info, knot_targets=targets)
+                  diagnostics=diagnostics, knot_targets=targets)
+
+
+SOLVER = SolverSpec(
+    name="quintic",
+    summary="the continuous minimum-jerk optimum (C4 quintic spline), exact at the knots, any rate",
+    capabilities=Capabilities(tolerance_bands=True, continuous=True, boundary_states=True),
+    solve=solve,
+)

@@ -19,22 +19,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from minjerk_cli.core.piecewise import PiecewiseFactor, check_constraints
 from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Result
+from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
 
 
-def solve(problem: Problem, config: dict, *, progress=None) -> Result:
+def solve(problem: Problem, config: dict) -> Result:
     """The penalty optimum for ``soft.knot_weight``.
 
     Returns
     -------
     Result
-        ``samples`` (N+1, J) [units]; ``knot_targets`` (L, J) where the knot
+        ``samples`` (N+1, K) [units]; ``knot_targets`` (L, K) where the knot
         samples ended up.
     """
     from scipy.linalg import cho_factor, cho_solve
-
-    from minjerk_cli.solvers.exact import PiecewiseFactor, check_constraints
 
     w = float(config["soft"]["knot_weight"])
     factor = PiecewiseFactor(problem)
@@ -47,13 +46,24 @@ def solve(problem: Problem, config: dict, *, progress=None) -> Result:
         fixed[rows] = cho_solve(cho_factor(hess + w * np.eye(rows.size)), w * target - grad)
     samples = factor.solve(fixed)
     residual = check_constraints(problem, samples, fixed, "soft solver")
-    info = {
-        "method": "penalty optimum: exact reduced quadratic in the interior knot values, one dense solve",
-        "knot_weight": w,
-        "objective": "sum S_i^2 + (knot_weight/2) sum over interior knots (theta_k - phi_k)^2; "
-                     "end values and rest samples exact",
-        "knot_offset_max": np.max(np.abs(fixed[rows] - target), axis=0).tolist() if rows.size else [0.0] * problem.n_joints,
-        "constraint_residual_max": residual,
-    }
-    return Result(solver="soft", problem=problem, samples=samples, info=info,
+    offset = np.max(np.abs(fixed[rows] - target), axis=0) if rows.size else np.zeros(problem.n_joints)
+    diagnostics = Diagnostics(
+        method="penalty optimum: exact reduced quadratic in the interior knot values, one dense solve",
+        constraint_residual=residual,
+        details={
+            "knot_weight": w,
+            "objective": "sum S_i^2 + (knot_weight/2) sum over interior knots (theta_k - phi_k)^2; "
+                         "end values and rest samples exact",
+            "knot_offset_max": offset.tolist(),
+        },
+    )
+    return Result(solver="soft", problem=problem, samples=samples, diagnostics=diagnostics,
                   knot_targets=samples[problem.knot_index].copy())
+
+
+SOLVER = SolverSpec(
+    name="soft",
+    summary="interior knots as weighted penalties (soft.knot_weight), the convex counterpart of the paper's c",
+    capabilities=Capabilities(discrete=True),
+    solve=solve,
+)

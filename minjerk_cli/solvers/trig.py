@@ -9,30 +9,28 @@ initial state.  It passes exactly through every knot, is C3, and is at rest
 from __future__ import annotations
 
 from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Result
+from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
 from minjerk_cli.splines.trig import TrigSpline
 
 
-def solve(problem: Problem, config: dict, *, progress=None) -> Result:
+def solve(problem: Problem, config: dict) -> Result:
     """Sample the trigonometric spline through the knots on the ``h`` grid.
-
-    Parameters
-    ----------
-    problem : Problem
-        Knot times [s] and values (L, J) [units], and the sample grid.
-    config : dict
-        The validated configuration; the spline has no parameters in it.
-    progress : callable, optional
-        Unused: the solve is a single banded factorization.
 
     Returns
     -------
     Result
-        ``samples`` of shape (N+1, J) [units], ``continuous`` the spline,
-        ``info`` the spline's description (tau scaling, basis, condition).
+        ``samples`` of shape (N+1, K) [units], ``continuous`` the spline, the
+        diagnostics carry its description (tau scaling, basis, condition).
     """
     spline = TrigSpline(problem.knots.times, problem.values)
-    return Result(
-        solver="trig", problem=problem, samples=spline(problem.times), continuous=spline,
-        info=dict(spline.info),
-    )
+    info = dict(spline.info)
+    return Result(solver="trig", problem=problem, samples=spline(problem.times), continuous=spline,
+                  diagnostics=Diagnostics(method=str(info.pop("method", "trigonometric spline")), details=info))
+
+
+SOLVER = SolverSpec(
+    name="trig",
+    summary="the minimum-jerk trigonometric spline of the paper's Table 2 (C3, at rest at both ends)",
+    capabilities=Capabilities(continuous=True),
+    solve=solve,
+)

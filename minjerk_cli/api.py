@@ -1,0 +1,436 @@
+"""The planning entry point: knots and options in, a :class:`Trajectory` out.
+
+:func:`plan` validates every argument first, applies the host-resource
+policy (a problem larger than this process may allocate is refused before
+anything is allocated), runs the method and scores the result.  A
+:class:`Trajectory` is typed data; its report, CSV, ROS YAML and plots are
+serializers of it (:meth:`Trajectory.report`, :meth:`Trajectory.write`).
+No printing, no command-line imports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from minjerk_cli import config as config_module
+from minjerk_cli import metrics
+from minjerk_cli.errors import InputError, NumericalError
+from minjerk_cli.knots import Knots
+from minjerk_cli.problem import Problem
+from minjerk_cli.resources import WORKING_ARRAYS, available_memory
+from minjerk_cli.solvers import get_solver, methods_with
+from minjerk_cli.solvers.base import Diagnostics, Result
+
+__all__ = ["plan", "Trajectory", "FitInfo", "DEFAULT_METHOD"]
+
+#: The method a robot should get unless it asks for another: the continuous optimum.
+DEFAULT_METHOD = "quintic"
+
+
+@dataclass(frozen=True)
+class FitInfo:
+    """How a duration was fitted to the joint limits (``fit_duration=True``).
+
+    Attributes
+    ----------
+    duration, original_duration, estimate : float
+        [s]: the duration planned, the table's own and the first scaling estimate.
+    tried : list of dict
+        Every duration tried and its number of violations.
+    """
+
+    duration: float
+    original_duration: float
+    estimate: float
+    tried: list
+
+
+@dataclass(eq=False)
+class Trajectory:
+    """A planned trajectory: samples, continuous form, score and diagnostics.
+
+    Built by :func:`plan`; not meant to be constructed by hand.
+
+    Attributes
+    ----------
+    knots : Knots
+        The table that was planned (after any duration fit).
+    method : str
+    result : Result
+        The solver's output (samples on the h grid, continuous form, traces).
+    score : metrics.Score
+        Per-joint figures (cost, controller cost, knot errors, peaks, violations).
+    derivatives : dict of str -> ndarray (N+1, K)
+        Velocity, acceleration and jerk at the samples.
+    config : dict
+        The validated configuration the method ran with.
+    output : Resampled or None
+        The trajectory on the output grid (``output_period``).
+    output_violations : list of Violation
+        Limits broken on the output grid.
+    fit : FitInfo or None
+    knots_file : str or None
+    batch : int or None
+        B for a batch of tables planned together, None for one table.
+    """
+
+    knots: Knots
+    method: str
+    result: Result
+    score: metrics.Score
+    derivatives: dict[str, np.ndarray]
+    config: dict
+    output: Any = None
+    output_violations: list = field(default_factory=list)
+    fit: FitInfo | None = None
+    knots_file: str | None = None
+    batch: int | None = None
+
+    # -- the data ---------------------------------------------------------
+    @property
+    def problem(self) -> Problem:
+        """The discrete problem (grid, knots, constraints)."""
+        return self.result.problem
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times ``k h``, shape (N+1,) [s]."""
+        return self.result.problem.times
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Samples [units]: shape (N+1, J), or (B, N+1, J) for a batch."""
+        return self._shaped(self.result.samples)
+
+    @property
+    def diagnostics(self) -> Diagnostics:
+        """What the method says about its run (converged, network time, restarts, ...)."""
+        return self.result.diagnostics
+
+    @property
+    def converged(self) -> bool:
+        """False only when an iterative method stopped short."""
+        return self.result.diagnostics.converged is not False
+
+    @property
+    def violations(self) -> list:
+        """Every limit broken, on the h grid and on the output grid."""
+        return list(self.score.violations) + list(self.output_violations)
+
+    def _shaped(self, columns: np.ndarray) -> np.ndarray:
+        if self.batch is None:
+            return columns
+        shaped = columns.reshape(columns.shape[0], self.batch, -1)
+        return np.moveaxis(shaped, 1, 0)
+
+    def __call__(self, t: Any, derivative: int = 0) -> np.ndarray:
+        """Evaluate the continuous form at times ``t`` [s]: shape (len(t), J) [units/s^derivative].
+
+        Raises
+        ------
+        InputError
+            For a method without a continuous form (naming those that have
+            one), or a derivative order outside 0..5.
+
+        Examples
+        --------
+        >>> import minjerk_cli as mj
+        >>> k = mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01)
+        >>> round(float(mj.plan(k)([0.5])[0, 0]), 12)
+        0.5
+        """
+        rep = self.result.continuous
+        if rep is None:
+            raise InputError(f"the {self.method} method has no continuous form; methods with one: "
+                             f"{', '.join(methods_with('continuous'))} (or resample its samples)")
+        if isinstance(derivative, bool) or not isinstance(derivative, (int, np.integer)) or not 0 <= derivative <= 5:
+            raise InputError(f"derivative: expected 0 (position) to 5, got {derivative!r}")
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        if times.ndim != 1 or not np.isfinite(times).all():
+            raise InputError("t: expected finite times [s] (a number or a 1-D array)")
+        return self._shaped(np.asarray(rep(times, int(derivative))))
+
+    # -- batches ----------------------------------------------------------
+    def __len__(self) -> int:
+        if self.batch is None:
+            raise TypeError("a single trajectory has no length; positions has one row per sample")
+        return self.batch
+
+    def __getitem__(self, b: int) -> Trajectory:
+        """Table ``b`` of a batch, as a trajectory of its own."""
+        if self.batch is None:
+            raise TypeError("only a batch (values of shape (B, L, J)) can be indexed")
+        b = int(b)
+        if not -self.batch <= b < self.batch:
+            raise IndexError(f"table {b} of a batch of {self.batch}")
+        b %= self.batch
+        j = self.knots.n_joints
+        cols = np.arange(b * j, (b + 1) * j)
+        values = self.result.problem.values[:, cols]
+        problem = Problem.from_knots(replace(self.knots, values=values))
+        rep = self.result.continuous
+        continuous = None if rep is None else _Columns(rep, cols)
+        result = Result(solver=self.result.solver, problem=problem, samples=self.result.samples[:, cols],
+                        diagnostics=self.result.diagnostics, continuous=continuous,
+                        knot_targets=None if self.result.knot_targets is None else self.result.knot_targets[:, cols])
+        return Trajectory(knots=problem.knots, method=self.method, result=result, score=self.score.take(cols),
+                          derivatives={k: v[:, cols] for k, v in self.derivatives.items()}, config=self.config,
+                          knots_file=self.knots_file)
+
+    @property
+    def batch_score(self) -> metrics.Score:
+        """For a batch: the score with every per-joint array shaped (B, J) (knot errors (B, L, J))."""
+        if self.batch is None:
+            return self.score
+        return self.score.batched(self.batch)
+
+    # -- serializers --------------------------------------------------------
+    def written(self) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """Times, samples and derivatives that are written (the output grid when there is one)."""
+        if self.output is not None:
+            return self.output.times, self.output.samples, self.output.derivatives
+        return self.times, self.result.samples, self.derivatives
+
+    def report(self) -> dict:
+        """The JSON report (what ``report.json`` holds), built from the typed objects.
+
+        Examples
+        --------
+        >>> import minjerk_cli as mj
+        >>> r = mj.plan(mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01)).report()
+        >>> r["solver"], r["samples"], r["joints"][0]["name"]
+        ('quintic', 101, 'j1')
+        """
+        from minjerk_cli.output.report import build_report
+
+        self._single("report()")
+        return build_report(self)
+
+    def write(self, outdir: str | Path, *, plots: bool = True, ros: bool = False, derivatives: bool = False,
+              ros_scale: float | None = None) -> list[Path]:
+        """Write the folder ``minjerk plan`` writes: trajectory.csv, report.json, plots, ...
+
+        Parameters
+        ----------
+        outdir : str or Path
+            The output folder; its previous complete set is replaced as a unit.
+        plots : bool
+            Also write the PNGs.
+        ros : bool
+            Also write ``trajectory.ros.yaml`` (trajectory_msgs/JointTrajectory, SI units).
+        derivatives : bool
+            Add velocity, acceleration and jerk columns to the CSV.
+        ros_scale : float, optional
+            Factor from the table's units to SI for units other than deg, rad, mm, m.
+
+        Returns
+        -------
+        list of Path
+            The files written.
+        """
+        from minjerk_cli.output.writer import write_plan
+
+        self._single("write()")
+        return write_plan(self, Path(outdir), plots=plots, ros=ros, derivatives=derivatives, ros_scale=ros_scale)
+
+    def _single(self, what: str) -> None:
+        if self.batch is not None:
+            raise InputError(f"{what}: a batch of {self.batch} tables has no single report; "
+                             "index it first, e.g. traj[0]." + what)
+
+
+class _Columns:
+    """Some columns of a continuous form (one table of a batch)."""
+
+    def __init__(self, rep: Any, cols: np.ndarray):
+        self.rep = rep
+        self.cols = cols
+        self.breakpoints = rep.breakpoints
+
+    def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
+        return np.asarray(self.rep(t, nu))[:, self.cols]
+
+
+# ---------------------------------------------------------------------------
+# the entry point
+
+
+def _check_memory(knots: Knots, columns: int) -> None:
+    """Refuse a problem this process cannot hold, before allocating it."""
+    n_samples = int(knots.knot_index[-1]) + 1
+    need = n_samples * columns * 8 * WORKING_ARRAYS
+    have = available_memory()
+    if need > 0.8 * have:
+        h_ok = knots.sample_period * need / (0.8 * have)
+        raise NumericalError(
+            f"{knots.source}: sample_period: h = {knots.sample_period:g} s gives {n_samples:,} samples x "
+            f"{columns} {'joints' if columns == knots.n_joints else 'columns'}, about {need / 2**30:.1f} GiB of working memory, but this process can use "
+            f"{have / 2**30:.1f} GiB; use h >= {h_ok:.3g} s (and resample to the controller rate if needed)"
+        )
+
+
+def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
+    """``values`` as (B, L, J), validated against the table."""
+    if values is None:
+        return None
+    arr = np.asarray(values, dtype=float) if not isinstance(values, np.ndarray) else values.astype(float, copy=False)
+    if arr.ndim == 2:
+        arr = arr[None]
+    if arr.ndim != 3 or arr.shape[1:] != knots.values.shape:
+        raise InputError(f"values: expected shape (B, {knots.n_knots}, {knots.n_joints}) (tables on the knots' "
+                         f"times), got {arr.shape}", keyword="values")
+    if arr.shape[0] < 1:
+        raise InputError("values: an empty batch", keyword="values")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        b, i, j = np.argwhere(bad)[0]
+        raise InputError(f"values[{b}][{i}][{j}]: expected a finite number, got {arr[b, i, j]!r}", keyword="values")
+    return arr
+
+
+def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
+           progress: Callable | None, knots_file: str | None) -> Trajectory:
+    spec = get_solver(method)
+    problem = Problem.from_knots(knots, values)
+    _check_memory(knots, problem.n_joints)
+    result = spec(problem, config, progress=progress)
+    if not np.isfinite(result.samples).all():
+        raise NumericalError(f"{knots.source}: the {method} method produced non-finite samples "
+                             "(values too large for double precision?)")
+    with np.errstate(over="ignore", invalid="ignore"):
+        derivatives = (metrics.continuous_derivatives(result.continuous, problem.times)
+                       if result.continuous is not None else metrics.differences(result.samples, problem.h))
+        score = metrics.score(result, derivatives)
+    return Trajectory(knots=knots, method=method, result=result, score=score, derivatives=derivatives,
+                      config=config, knots_file=knots_file, batch=None if values is None else values.shape[0])
+
+
+def _attach_output(traj: Trajectory, period: float, *, fitting: bool) -> None:
+    """The trajectory on the grid ``0, p, ..., T`` and its limit violations."""
+    from minjerk_cli.resample import output_times, resample
+
+    table = traj.knots
+    try:
+        output_times(0.0, table.duration, period)
+    except InputError:
+        if not fitting:
+            raise
+        # a duration the period does not divide: the fit moves on
+        traj.output_violations = [metrics.Violation("-", "grid", float("nan"), period, table.duration, -1)]
+        return
+    out = resample(traj.times, traj.result.samples, period, traj.result.continuous, traj.method,
+                   rest=table.at_rest)
+    traj.output = out
+    traj.output_violations = metrics.violations(out.times, out.samples, out.derivatives, table.limits,
+                                                table.joints)
+
+
+def plan(
+    knots: Knots,
+    method: str = DEFAULT_METHOD,
+    *,
+    values: Any = None,
+    config: dict | str | Path | None = None,
+    knot_tolerance: float | None = None,
+    output_period: float | None = None,
+    fit_duration: bool = False,
+    progress: Callable[..., None] | None = None,
+    knots_file: str | None = None,
+    **options: Any,
+) -> Trajectory:
+    """Plan a minimum-jerk trajectory through ``knots``.
+
+    Parameters
+    ----------
+    knots : Knots
+        From :class:`~minjerk_cli.Knots` or :func:`~minjerk_cli.load_knots`.
+    method : str
+        ``quintic`` (default: the continuous optimum), ``exact`` (the paper's
+        discrete problem), ``network`` (the paper's method), ``trig``,
+        ``tolerance`` or ``soft``.
+    values : array_like, shape (B, L, J), optional
+        Many tables on the knots' times, planned in one factorization;
+        ``positions`` is then (B, N+1, J) and ``traj[b]`` is table b.
+    config : dict, path or None
+        A configuration (``configs/default.yaml`` schema) the options apply over.
+    knot_tolerance : float, optional
+        A +- band [units] on every interior knot (replaces the table's);
+        only for methods that use bands.
+    output_period : float, optional
+        Also give the trajectory on the grid ``0, p, ..., T`` [s].
+    fit_duration : bool
+        Plan with the shortest duration on the h grid that meets the limits.
+    progress : callable, optional
+        Called by methods that report progress (the network) with keywords.
+    knots_file : str, optional
+        Recorded in the report.
+    **options
+        Configuration keys as keywords: ``step=0.001``, ``restarts=3``,
+        ``network_tolerance=1e-8``, ``exact_method="banded"`` (see
+        :func:`minjerk_cli.config.option_names`).
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    InputError
+        Bad arguments or options (one line naming them); a method that
+        cannot honour the table (bands, boundary states).
+    NumericalError
+        Numerical trouble: divergence, lost accuracy, a problem larger than
+        this process may allocate.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> knots = mj.load_knots("sample_knots/puma560.yaml")
+    >>> traj = mj.plan(knots, method="exact")
+    >>> traj.positions.shape, float(traj.score.knot_error_max.max()) < 1e-9
+    ((71, 6), True)
+    """
+    if not isinstance(knots, Knots):
+        raise InputError(f"knots: expected mj.Knots (from mj.Knots(...) or mj.load_knots(path)), "
+                         f"got {type(knots).__name__}", keyword="knots")
+    spec = get_solver(method)
+    cfg = config_module.from_options(config, options)
+    caps = spec.capabilities
+    if knot_tolerance is not None:
+        if not caps.tolerance_bands:
+            raise InputError(f"knot_tolerance: the {method} method does not use tolerance bands; methods that do: "
+                             f"{', '.join(methods_with('tolerance_bands'))}", keyword="knot_tolerance")
+        knots = knots.with_tolerance(knot_tolerance)
+    if not knots.at_rest and not caps.boundary_states:
+        raise InputError(f"{knots.source}: start/end: the {method} method plans only rest-to-rest motions; "
+                         f"methods that honour start and end states: {', '.join(methods_with('boundary_states'))}",
+                         keyword="method")
+    batch = _batch_values(knots, values)
+    if batch is not None and (fit_duration or output_period is not None):
+        raise InputError("values: a batch is planned as given; fit_duration and output_period take one table",
+                         keyword="values")
+    if output_period is not None and not fit_duration:
+        from minjerk_cli.resample import output_times
+
+        output_times(0.0, knots.duration, output_period)  # a bad period fails before planning
+
+    def make(table: Knots) -> Trajectory:
+        traj = _solve(table, method, cfg, batch, progress, knots_file)
+        if output_period is not None:
+            _attach_output(traj, output_period, fitting=fit_duration)
+        return traj
+
+    if not fit_duration:
+        return make(knots)
+    from minjerk_cli.limits import fit_duration as fit
+
+    found = fit(knots, make)
+    traj = found.plan
+    traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,
+                       tried=found.tried)
+    return traj

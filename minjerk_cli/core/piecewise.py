@@ -1,0 +1,364 @@
+"""The piecewise factorization of the discrete minimum-jerk problem.
+
+On the extended sequence theta_{-1..N+1} (theta_{-1} = theta_0, theta_{N+1} =
+theta_N) the stationarity condition at every free sample is the homogeneous
+recurrence D^T D theta = 0, whose characteristic polynomial
+(z - 1)^6 (z + 1)^2 has the roots 1 (six-fold) and -1 (two-fold).  So on
+every knot interval the optimum is one *kernel piece*
+
+    theta_m = p(x) + (-1)^{m'} (w0 + w1 x),   x = 2 m'/M - 1 in [-1, 1],
+
+with ``p`` a quintic and m' the sample offset from the interval start, and the
+pieces meet at an interior knot through the causal Green's function of the
+recurrence, the kernel element vanishing at q = -3..3,
+
+    g(q) = q^5 - 10 q^3 + 16.5 q + 7.5 q (-1)^q.
+
+Across knot ``n`` the right piece equals the left piece plus ``mu g(q - n)``:
+in sample-offset Taylor coefficients, orders 0, 2 and 4 and the zig-zag
+offset are continuous, and the jumps of orders 1 and 3 and of the zig-zag
+slope are 16.5, -10 and 7.5 times the jump of order 5.  The four rest
+samples at each end give four more conditions per end.  That is a square
+system of 8 (L - 1) unknowns, banded (11 sub- and super-diagonals), written
+in the pieces' own scaled coordinates, so its conditioning does not depend on
+M.  All columns (joints, batched tables) are right-hand sides of one LU
+factorization.  The exact, tolerance and soft solvers all build on it.
+"""
+
+from __future__ import annotations
+
+from math import comb
+
+import numpy as np
+
+from minjerk_cli.core.linalg import band_storage, ruiz_scale
+from minjerk_cli.errors import NumericalError
+from minjerk_cli.problem import Problem
+
+__all__ = ["PiecewiseFactor", "check_constraints", "GREEN_AT_4", "CONSTRAINT_RTOL"]
+
+#: Taylor coefficients (orders 1, 3, 5) and zig-zag slope of the Green's jump g(q).
+GREEN_ORDER1 = 16.5
+GREEN_ORDER3 = -10.0
+GREEN_ZIGZAG = 7.5
+#: g(4) = 4^5 - 10 4^3 + 16.5 4 + 7.5 4: the Green's function one sample beyond its zeros.
+GREEN_AT_4 = 480.0
+#: Half-bandwidths of the piecewise system (rows of a knot block reach one
+#: interval to each side).
+KL = KU = 11
+#: A fixed sample further than this (relative to the knot scale) from its
+#: value means the solve lost accuracy.
+CONSTRAINT_RTOL = 1e-9
+#: Samples per evaluation block: bounds the basis (8 floats a sample) on long intervals.
+EVAL_CHUNK = 1 << 16
+
+
+def _end_forms(m: np.ndarray):
+    """Linear forms, over one piece's 8 unknowns, of its Taylor data at both ends.
+
+    Parameters
+    ----------
+    m : ndarray of int, shape (I,)
+        Samples per interval.
+
+    Returns
+    -------
+    alpha, beta : ndarray, shape (I, 6, 8)
+        Order-r Taylor coefficient in the sample offset q at the right end
+        (``alpha``) and left end (``beta``) of the smooth part.
+    zeta0, zeta1, eta0, eta1 : ndarray, shape (I, 8)
+        Zig-zag written as (-1)^q (z0 + z1 q) around the right end
+        (``zeta``) and left end (``eta``).
+    """
+    count = m.size
+    step = 2.0 / m  # dx per sample
+    alpha = np.zeros((count, 6, 8))
+    beta = np.zeros((count, 6, 8))
+    for r in range(6):
+        scale = step**r
+        for k in range(r, 6):
+            alpha[:, r, k] = comb(k, r) * scale
+            beta[:, r, k] = comb(k, r) * (-1.0) ** (k - r) * scale
+    sign = np.where(m % 2 == 1, -1.0, 1.0)
+    zeta0 = np.zeros((count, 8))
+    zeta1 = np.zeros((count, 8))
+    eta0 = np.zeros((count, 8))
+    eta1 = np.zeros((count, 8))
+    zeta0[:, 6] = sign
+    zeta0[:, 7] = sign
+    zeta1[:, 7] = sign * step
+    eta0[:, 6] = 1.0
+    eta0[:, 7] = -1.0
+    eta1[:, 7] = step
+    return alpha, beta, zeta0, zeta1, eta0, eta1
+
+
+def _rest_rows(taylor: np.ndarray, z0: np.ndarray, z1: np.ndarray, half: float) -> np.ndarray:
+    """The four rest conditions at a start, as rows over one piece (4, 8).
+
+    For a piece written around the end sample as sum u_r q^r + (-1)^q (z0 + z1 q),
+    the conditions theta(-1) = theta(0) = y0, theta(1) = y1, theta(2) = y2
+    are equivalent to the rows returned here, whose right-hand sides are
+    ``y0, -(y1 - y0)/4, -(y1 - y0) M/4, (y2 + y1 - 2 y0) M/2`` (see
+    :meth:`PiecewiseFactor.rhs`).  ``half`` = M/2 scales the last two rows.
+    """
+    u = taylor
+    return np.stack([
+        u[0] + z0,
+        z0 - 0.5 * (u[2] + u[4]),
+        (z1 - (u[1] + u[3] + u[5])) * half,
+        (4 * u[1] + 4 * u[2] + 10 * u[3] + 16 * u[4] + 34 * u[5]) * half,
+    ])
+
+
+class PiecewiseFactor:
+    """LU factors of the piecewise system for one grid, reusable for any values.
+
+    Parameters
+    ----------
+    problem : Problem
+        Supplies the knot sample indices (the values are not used: any set of
+        fixed-sample values can be solved with :meth:`solve`).
+    """
+
+    def __init__(self, problem: Problem):
+        from scipy.linalg import lapack
+
+        self.problem = problem
+        self.knot_index = problem.knot_index
+        self.m = problem.interval_samples.astype(np.int64)
+        count = self.m.size
+        size = 8 * count
+        alpha, beta, zeta0, zeta1, eta0, eta1 = _end_forms(self.m)
+
+        blocks_r, blocks_c, blocks_v = [], [], []
+
+        def add(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray) -> None:
+            blocks_r.append(rows.ravel())
+            blocks_c.append(cols.ravel())
+            blocks_v.append(vals.ravel())
+
+        cols8 = np.arange(8)
+        # start: the first piece, written around sample 0
+        start = _rest_rows(beta[0], eta0[0], eta1[0], self.m[0] / 2.0)
+        add(np.repeat(np.arange(4), 8), np.tile(cols8, 4), start)
+        # end: mirror the last piece (q -> -q flips odd orders and the zig-zag slope)
+        mirror = np.array([1, -1, 1, -1, 1, -1])[:, None] * alpha[-1]
+        end = _rest_rows(mirror, zeta0[-1], -zeta1[-1], self.m[-1] / 2.0)
+        add(size - 4 + np.repeat(np.arange(4), 8), size - 8 + np.tile(cols8, 4), end)
+        # interior knots: value from both sides, then the Green's jump conditions
+        knots = count - 1
+        if knots:
+            a, b = alpha[:-1], beta[1:]  # left piece's right end, right piece's left end
+            z0l, z1l, e0r, e1r = zeta0[:-1], zeta1[:-1], eta0[1:], eta1[1:]
+            half = 0.25 * (self.m[:-1] + self.m[1:])  # mean M / 2
+            zero = np.zeros_like(z0l)
+            left = np.stack([
+                a[:, 0] + z0l, zero,
+                -a[:, 4] * half[:, None] ** 4,
+                -(a[:, 3] - GREEN_ORDER3 * a[:, 5]) * half[:, None] ** 3,
+                -a[:, 2] * half[:, None] ** 2,
+                -(a[:, 1] - GREEN_ORDER1 * a[:, 5]) * half[:, None],
+                -z0l,
+                -(z1l - GREEN_ZIGZAG * a[:, 5]) * half[:, None],
+            ], axis=1)
+            right = np.stack([
+                zero, b[:, 0] + e0r,
+                b[:, 4] * half[:, None] ** 4,
+                (b[:, 3] - GREEN_ORDER3 * b[:, 5]) * half[:, None] ** 3,
+                b[:, 2] * half[:, None] ** 2,
+                (b[:, 1] - GREEN_ORDER1 * b[:, 5]) * half[:, None],
+                e0r,
+                (e1r - GREEN_ZIGZAG * b[:, 5]) * half[:, None],
+            ], axis=1)
+            k = np.arange(knots)[:, None, None]
+            rows = 4 + 8 * k + np.arange(8)[None, :, None]
+            add(np.broadcast_to(rows, left.shape), np.broadcast_to(8 * k + cols8, left.shape), left)
+            add(np.broadcast_to(rows, right.shape), np.broadcast_to(8 * k + 8 + cols8, right.shape), right)
+
+        rows = np.concatenate(blocks_r)
+        cols = np.concatenate(blocks_c)
+        vals = np.concatenate(blocks_v)
+        keep = vals != 0.0
+        rows, cols, vals = rows[keep], cols[keep], vals[keep]
+        # the pieces' natural scales differ by powers of the interval ratio
+        self.row_scale, self.col_scale = ruiz_scale(rows, cols, vals, size)
+        ab = band_storage(rows, cols, vals * self.row_scale[rows] * self.col_scale[cols], size, KL, KU)
+        self._lu, self._piv, info = lapack.dgbtrf(ab, KL, KU)
+        if info != 0:
+            raise NumericalError(
+                f"the piecewise minimum-jerk system is singular (LAPACK dgbtrf info={info}); "
+                "this should not happen for a valid knot table"
+            )
+
+    # -- right-hand sides and solve ------------------------------------------
+    def rhs(self, fixed: np.ndarray) -> np.ndarray:
+        """Right-hand sides for fixed-sample values (order of ``problem.fixed_index``).
+
+        Parameters
+        ----------
+        fixed : ndarray, shape (L+4, K)
+            Values of samples ``0, 1, 2, n_2, ..., n_{L-1}, N-2, N-1, N``.
+
+        Returns
+        -------
+        ndarray, shape (8 (L-1), K)
+        """
+        size = 8 * self.m.size
+        out = np.zeros((size, fixed.shape[1]))
+        y0, y1, y2 = fixed[0], fixed[1], fixed[2]
+        yn, yn1, yn2 = fixed[-1], fixed[-2], fixed[-3]
+        m0, m1 = self.m[0], self.m[-1]
+        out[0] = y0
+        out[1] = -(y1 - y0) / 4.0
+        out[2] = -(y1 - y0) * m0 / 4.0
+        out[3] = (y2 + y1 - 2.0 * y0) * m0 / 2.0
+        out[size - 4] = yn
+        out[size - 3] = -(yn1 - yn) / 4.0
+        out[size - 2] = -(yn1 - yn) * m1 / 4.0
+        out[size - 1] = (yn2 + yn1 - 2.0 * yn) * m1 / 2.0
+        interior = fixed[3:-3]
+        if interior.shape[0]:
+            base = 4 + 8 * np.arange(interior.shape[0])
+            out[base] = interior
+            out[base + 1] = interior
+        return out
+
+    def coefficients(self, fixed: np.ndarray) -> np.ndarray:
+        """Piece coefficients for fixed-sample values.
+
+        Parameters
+        ----------
+        fixed : ndarray, shape (L+4, K)
+
+        Returns
+        -------
+        ndarray, shape (L-1, 8, K)
+            Per interval: quintic coefficients in x (orders 0..5), then the
+            zig-zag offset and slope.
+        """
+        from scipy.linalg import lapack
+
+        rhs = self.rhs(fixed) * self.row_scale[:, None]
+        x, info = lapack.dgbtrs(self._lu, KL, KU, rhs, self._piv)
+        if info != 0:
+            raise NumericalError(f"the piecewise back-substitution failed (LAPACK dgbtrs info={info})")
+        x *= self.col_scale[:, None]
+        return x.reshape(self.m.size, 8, fixed.shape[1])
+
+    # -- evaluation ----------------------------------------------------------
+    def samples(self, coef: np.ndarray) -> np.ndarray:
+        """Evaluate the pieces on the whole grid.
+
+        Parameters
+        ----------
+        coef : ndarray, shape (L-1, 8, K)
+
+        Returns
+        -------
+        ndarray, shape (N+1, K)
+        """
+        n = int(self.knot_index[-1])
+        k = coef.shape[2]
+        out = np.empty((n + 1, k))
+        lengths = np.unique(self.m)
+        if lengths.size == 1 and lengths[0] <= EVAL_CHUNK:
+            # equal spacing: the grid is an (I, M) block and one basis serves every interval
+            length = int(lengths[0])
+            np.matmul(_basis(np.arange(length), length)[None], coef,
+                      out=out[:n].reshape(self.m.size, length, k))
+        else:
+            for length in lengths:
+                which = np.flatnonzero(self.m == length)
+                # a long interval is evaluated in chunks so the basis stays small
+                for lo in range(0, int(length), EVAL_CHUNK):
+                    local = np.arange(lo, min(lo + EVAL_CHUNK, int(length)))
+                    block = np.matmul(_basis(local, int(length))[None], coef[which])  # (I, chunk, K)
+                    if which.size == 1:
+                        start = int(self.knot_index[which[0]]) + lo
+                        out[start:start + local.size] = block[0]
+                    else:
+                        rows = self.knot_index[which][:, None] + local[None, :]
+                        out[rows.ravel()] = block.reshape(-1, k)
+        last = _basis(np.array([self.m[-1]]), int(self.m[-1]))
+        out[n] = last[0] @ coef[-1]
+        return out
+
+    def solve(self, fixed: np.ndarray) -> np.ndarray:
+        """Samples of the minimizer for fixed-sample values, shape (N+1, K)."""
+        return self.samples(self.coefficients(fixed))
+
+    def knot_quadratic(self, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The discrete objective as an exact quadratic in the interior knot values.
+
+        With the end and rest samples held at ``fixed`` and the free samples
+        at their minimizer, ``f = sum S_i^2`` is a quadratic in the interior
+        knot values ``x``: ``f(x) = f(0) + grad^T x + 1/2 x^T hess x``.
+
+        By the envelope theorem ``df/dtheta_n = 2 (D^T D theta)_n`` at knot
+        sample n.  The right piece is the left piece plus ``mu g(q - n)``
+        (both in the kernel of D^T D, and g vanishes at q = -3..3), so that
+        is ``-2 g(4) mu`` with ``mu`` the jump of the order-5 Taylor
+        coefficient in the sample offset: read straight from the piece
+        coefficients, with no differencing of samples, so the quadratic is
+        as accurate at M = 5000 as at M = 10.  Unit knot values are batched
+        as right-hand sides: O(L^2) work, no sample-basis matrix.
+
+        Parameters
+        ----------
+        fixed : ndarray, shape (L+4, J)
+            Fixed-sample values (order of ``problem.fixed_index``); the
+            interior knot rows are ignored.
+
+        Returns
+        -------
+        hess : ndarray, shape (L-2, L-2)
+            The same for every joint, symmetric positive definite.
+        grad : ndarray, shape (L-2, J)
+            Gradient at ``x = 0`` per joint.
+        """
+        rows = self.problem.interior_knot_rows
+        scale = (2.0 / self.m.astype(float)) ** 5  # x^5 coefficient -> q^5 coefficient
+
+        def gradient(values: np.ndarray) -> np.ndarray:
+            c5 = self.coefficients(values)[:, 5, :] * scale[:, None]
+            return -2.0 * GREEN_AT_4 * (c5[1:] - c5[:-1])
+
+        base = np.array(fixed, dtype=float)
+        base[rows] = 0.0
+        unit = np.zeros((base.shape[0], rows.size))
+        unit[rows, np.arange(rows.size)] = 1.0
+        hess = gradient(unit)
+        return 0.5 * (hess + hess.T), gradient(base)
+
+
+def _basis(local: np.ndarray, length: int) -> np.ndarray:
+    """Basis of a kernel piece at sample offsets ``local``: shape (len, 8).
+
+    Powers by running products, not ``pow``: the cost per sample is the same
+    for an interval of ten samples or ten million.
+    """
+    out = np.empty((local.size, 8))
+    x = out[:, 1]
+    np.multiply(local, 2.0 / length, out=x)
+    x -= 1.0
+    out[:, 0] = 1.0
+    for r in range(2, 6):
+        np.multiply(out[:, r - 1], x, out=out[:, r])
+    out[:, 6] = 1.0 - 2.0 * (local & 1)
+    np.multiply(out[:, 6], x, out=out[:, 7])
+    return out
+
+
+def check_constraints(problem: Problem, samples: np.ndarray, fixed: np.ndarray, what: str) -> float:
+    """Largest deviation of the fixed samples, snapped afterwards; raise if it is large."""
+    got = samples[problem.fixed_index]
+    worst = float(np.max(np.abs(got - fixed))) if fixed.size else 0.0
+    scale = max(1.0, float(np.max(np.abs(fixed))))
+    if not np.isfinite(samples).all() or worst > CONSTRAINT_RTOL * scale:
+        raise NumericalError(
+            f"{what}: the solve missed a constrained sample by {worst:.3g} "
+            f"(allowed {CONSTRAINT_RTOL * scale:.3g}); the result was discarded"
+        )
+    samples[problem.fixed_index] = fixed  # exact by definition; the residual is reported
+    return worst

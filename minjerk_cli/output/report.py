@@ -1,0 +1,114 @@
+"""``report.json``: the one place a trajectory's typed objects become a dict.
+
+Nothing reads this dict back to decide anything; it is a serializer, like
+the CSV and the plots.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from minjerk_cli.knots import JointLimits, seconds
+
+if TYPE_CHECKING:
+    from minjerk_cli.api import Trajectory
+    from minjerk_cli.metrics import Score, Violation
+
+__all__ = ["build_report", "joint_entries", "limits_entry", "violation_entry", "METRIC"]
+
+METRIC = "discrete jerk cost 1/2 sum (S_i/(2h^3))^2 h [units^2/s^5]"
+CONTROLLER_METRIC = ("controller jerk cost 1/2 sum (Delta^3 theta_i/h^3)^2 h over the written samples, "
+                     "rest extension at the ends [units^2/s^5]")
+
+
+def _num(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def limits_entry(limits: JointLimits | None, joints: tuple[str, ...]) -> dict | None:
+    """The limits per joint (``None`` where unlimited)."""
+    if limits is None or not limits.any():
+        return None
+    return {name: {"position": [_num(limits.position_min[j]), _num(limits.position_max[j])],
+                   "velocity": _num(limits.velocity[j]), "acceleration": _num(limits.acceleration[j]),
+                   "jerk": _num(limits.jerk[j])} for j, name in enumerate(joints)}
+
+
+def violation_entry(v: Violation) -> dict:
+    """One violation as JSON."""
+    return {"joint": v.joint, "quantity": v.quantity, "peak": v.peak, "limit": v.limit, "time": seconds(v.time)}
+
+
+def joint_entries(score: Score, joints: tuple[str, ...]) -> list[dict]:
+    """The report's ``joints`` list: one JSON-ready dict per joint."""
+    out = []
+    for j, name in enumerate(joints):
+        entry: dict[str, Any] = {
+            "name": name,
+            "cost_controller": float(score.cost_controller[j]),
+            "cost": float(score.cost[j]),
+        }
+        if score.cost_continuous is not None:
+            entry["cost_continuous"] = float(score.cost_continuous[j])
+        entry.update({
+            "peak_jerk_controller": float(score.peak_jerk_controller[j]),
+            "zigzag_max": float(score.zigzag_max[j]),
+            "knot_error_rms": float(score.knot_error_rms[j]),
+            "knot_error_max": float(score.knot_error_max[j]),
+            "endpoint": {k: [float(v[0, j]), float(v[1, j])] for k, v in score.endpoint.items()},
+            "peak": {k: float(v[j]) for k, v in score.peak.items()},
+            "peak_time": {k: seconds(v[j]) for k, v in score.peak_time.items()},
+            "position_range": [float(score.position_min[j]), float(score.position_max[j])],
+        })
+        out.append(entry)
+    return out
+
+
+def _state(state) -> dict:
+    return {"velocity": state.velocity.tolist(), "acceleration": state.acceleration.tolist()}
+
+
+def build_report(traj: Trajectory) -> dict:
+    """The report.json contents of a single (not batched) trajectory."""
+    p = traj.problem
+    knots = traj.knots
+    diag = traj.diagnostics
+    report: dict[str, Any] = {
+        "name": knots.name,
+        "solver": traj.method,
+        "units": knots.units,
+        "sample_period": p.h,
+        "duration": knots.duration,
+        "samples": p.n + 1,
+        "knots": p.n_knots,
+        "knots_file": traj.knots_file,
+        "knot_times": knots.times.tolist(),
+        "metric": METRIC,
+        "controller_metric": CONTROLLER_METRIC,
+        "derivatives_from": traj.score.derivatives_from,
+        "converged": diag.converged is not False,
+        "config": traj.config,
+        "joints": joint_entries(traj.score, knots.joints),
+        "limits": limits_entry(knots.limits, knots.joints),
+        "violations": [violation_entry(v) for v in traj.score.violations],
+        "solver_info": diag.to_dict(p.column_names),
+    }
+    if not knots.at_rest:
+        report["start"] = _state(knots.start)
+        report["end"] = _state(knots.end)
+    if traj.result.knot_targets is not None:
+        report["knot_targets"] = traj.result.knot_targets.tolist()
+    if knots.tolerance is not None:
+        report["tolerance"] = knots.tolerance.tolist()
+    if traj.output is not None or traj.output_violations:
+        out = traj.output
+        entry: dict[str, Any] = {"violations": [violation_entry(v) for v in traj.output_violations]}
+        if out is not None:
+            entry = {"period": out.period, "samples": int(out.times.size), "method": out.method, **entry}
+        report["output"] = entry
+    if traj.fit is not None:
+        report["fit_duration"] = {"duration": traj.fit.duration, "estimate": traj.fit.estimate,
+                                  "original_duration": traj.fit.original_duration, "tried": traj.fit.tried}
+    return report

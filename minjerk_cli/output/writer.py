@@ -1,0 +1,78 @@
+"""The output folder of a plan: every serializer of a :class:`~minjerk_cli.api.Trajectory` in one place.
+
+``minjerk plan`` and ``Trajectory.write`` produce the same files:
+``trajectory.csv`` (the file's units), ``report.json``, optionally
+``trajectory.ros.yaml`` (SI units), ``knots_fitted.yaml`` after a duration
+fit, and the PNG plots.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import IO, TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from minjerk_cli.api import Trajectory
+
+__all__ = ["write_plan", "write_stream"]
+
+
+def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivatives: bool = False,
+                 ros_scale: float | None = None) -> None:
+    """The trajectory alone on a text stream (``--out -``): CSV, or the ROS YAML."""
+    times, samples, derivs = traj.written()
+    if ros:
+        from minjerk_cli.output.ros import write_ros_stream
+
+        write_ros_stream(fh, times, samples, derivs, traj.knots.joints)
+    else:
+        from minjerk_cli.output.csv import write_rows
+
+        write_rows(fh, times, samples, traj.knots.joints, derivs if derivatives else None)
+
+
+def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool = False, derivatives: bool = False,
+               ros_scale: float | None = None) -> list[Path]:
+    """Write the whole set into ``outdir`` as a unit and return the files written.
+
+    Everything is written into a staging folder and published at the end
+    (``report.json`` last), so an interrupted or failed run leaves the
+    previous complete set; the folder's manifest records what this run wrote,
+    and only files an earlier run recorded are ever removed.
+    """
+    from minjerk_cli.output.csv import write_trajectory
+    from minjerk_cli.output.files import to_json, write_text
+    from minjerk_cli.output.folder import OutputFolder, check_target
+
+    table = traj.knots
+    times, samples, derivs = traj.written()
+    check_target(outdir)
+    # serialize the report first: a non-finite figure fails before any file exists
+    report_text = to_json(traj.report(), source=str(outdir / "report.json"))
+    with OutputFolder(outdir) as folder:
+        write_trajectory(folder.path("trajectory.csv"), times, samples, table.joints, derivs if derivatives else None)
+        if ros:
+            from minjerk_cli.output.ros import write_ros
+
+            write_ros(folder.path("trajectory.ros.yaml"), times, samples, derivs, table.joints)
+        if traj.fit is not None:
+            from minjerk_cli.knots import knots_yaml
+
+            # the re-timed knots, so `minjerk check trajectory.csv --knots knots_fitted.yaml` works
+            write_text(folder.path("knots_fitted.yaml"), knots_yaml(table))
+        if plots:
+            _plots(traj, folder)
+        write_text(folder.path("report.json"), report_text)
+        return folder.publish()
+
+
+def _plots(traj: Trajectory, folder) -> None:
+    from minjerk_cli.output.plots import plot_energy, plot_trajectories
+
+    table = traj.knots
+    stage = folder.path("overview.png").parent
+    plot_trajectories(stage, traj.times, traj.result.samples, table.times, table.values, table.joints, table.units,
+                      f"{table.name} ({traj.method})")
+    traces = traj.result.traces
+    if "energy" in traces:
+        plot_energy(folder.path("energy.png"), traces["energy_time"], traces["energy"], table.joints)
