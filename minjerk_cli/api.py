@@ -289,7 +289,8 @@ def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
     bad = ~np.isfinite(arr)
     if bad.any():
         b, i, j = np.argwhere(bad)[0]
-        raise InputError(f"values[{b}][{i}][{j}]: expected a finite number, got {arr[b, i, j]!r}", keyword="values")
+        raise InputError(f"values[{b}][{i}][{j}]: expected a finite number, got {float(arr[b, i, j])!r}",
+                         keyword="values")
     return arr
 
 

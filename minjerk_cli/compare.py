@@ -148,7 +148,7 @@ def compare(
 
     baselines = [name for name, on in (("trig", trig), ("quintic", quintic)) if on]
     if not baselines:
-        raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
+        raise InputError("compare: choose a baseline: trig (the paper's) and/or quintic", keyword="baseline")
     baseline = baselines[0]
     order = [baseline] + ([solver] if solver not in baselines else []) + baselines[1:]
     plans = {m: plan(knots, m, config=config, progress=progress if m == solver else None) for m in order}

@@ -282,7 +282,7 @@ def score_samples(
     --------
     >>> import numpy as np, minjerk_cli as mj
     >>> from minjerk_cli.problem import Problem
-    >>> k = mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01)
+    >>> k = mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.001)
     >>> s = score_samples(Problem.from_knots(k), mj.plan(k, method="quintic").positions)
     >>> bool(s.knot_error_max[0] < 1e-12), bool(abs(s.cost_controller[0] / 360 - 1) < 0.01)
     (True, True)

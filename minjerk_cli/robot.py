@@ -65,9 +65,9 @@ def _check_ros_scale(ros_scale: float, source: str) -> float:
     try:
         factor = float(ros_scale)
     except (TypeError, ValueError):
-        raise InputError.at(source, "--ros-scale", f"expected a number, got {ros_scale!r}") from None
+        raise InputError.at(source, "ros_scale", f"expected a number, got {ros_scale!r}", keyword="ros_scale") from None
     if isinstance(ros_scale, bool) or not math.isfinite(factor) or factor <= 0:
-        raise InputError.at(source, "--ros-scale", f"must be a positive finite factor, got {ros_scale!r}")
+        raise InputError.at(source, "ros_scale", f"must be a positive finite factor, got {ros_scale!r}", keyword="ros_scale")
     return factor
 
 
@@ -75,7 +75,8 @@ def _unknown_units(units: str, source: str, direction: str) -> InputError:
     return InputError.at(
         source, "units",
         f"{units!r} has no known {direction}; accepted: {_ACCEPTED_UNITS}; for other units give "
-        "--ros-scale FACTOR (table units -> ROS SI units)",
+        "ros_scale, the factor from the table's units to ROS SI units",
+        keyword="ros_scale",
     )
 
 

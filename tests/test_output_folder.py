@@ -633,7 +633,7 @@ def test_publish_single_writes_and_refuses_the_input(tmp_path):
     src.write_text("input")
     with pytest.raises(InputError) as info:
         publish_single(src, lambda p: p.write_text("x"), same_as=src)
-    assert str(info.value) == f"{src}: --out would overwrite the input" and info.value.exit_code == 2
+    assert str(info.value) == f"{src}: the output would overwrite the input" and info.value.exit_code == 2
     (tmp_path / "alias.csv").symlink_to(src)
     with pytest.raises(InputError, match="would overwrite the input"):
         publish_single(tmp_path / "alias.csv", lambda p: p.write_text("x"), same_as=src)

@@ -85,7 +85,7 @@ def test_si_scale_of_known_units(units, factor):
 @pytest.mark.parametrize("units", ["furlong", "", "   ", "counts"])
 def test_si_scale_refuses_unknown_units_and_suggests_ros_scale(units):
     with pytest.raises(InputError, match=r"^knots\.yaml: units: .*has no known factor to SI; accepted: deg.*"
-                                         r"--ros-scale FACTOR") as exc:
+                                         r"ros_scale, the factor") as exc:
         si_scale(units, source="knots.yaml")
     assert repr(units) in one_line(exc)
 
@@ -98,7 +98,7 @@ def test_ros_scale_wins_over_any_units():
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, "x"])
 def test_ros_scale_must_be_positive_and_finite(bad):
-    with pytest.raises(InputError, match=r"--ros-scale: "):
+    with pytest.raises(InputError, match=r"ros_scale: "):
         si_scale("counts", ros_scale=bad, source="k.yaml")
 
 
@@ -433,7 +433,7 @@ def test_merge_refuses_a_joint_kind_that_does_not_match_the_units(kind, units, p
 
 def test_merge_needs_known_units_or_a_ros_scale():
     urdf_joints = {"a": DescribedJoint("a", "revolute", (-1.0, 1.0), 0.5)}
-    with pytest.raises(InputError, match=r"^r\.urdf: units: '' has no known factor from SI.*--ros-scale"):
+    with pytest.raises(InputError, match=r"^r\.urdf: units: '' has no known factor from SI.*ros_scale"):
         merge_limits(("a",), "", None, urdf_joints, None, urdf_source="r.urdf")
     limits, _ = merge_limits(("a",), "centideg", None, urdf_joints, None, ros_scale=math.pi / 18000)
     assert limits.velocity[0] == pytest.approx(0.5 * 18000 / math.pi, rel=1e-12)

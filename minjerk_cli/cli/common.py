@@ -19,6 +19,9 @@ from minjerk_cli.errors import MinjerkError
 from minjerk_cli.output.tables import compact as fmt
 
 EXIT_FAILED = 1
+EXIT_NUMERICAL = 3
+#: A discrete method whose controller cost exceeds its Eq. (20) cost by more than this is warned about.
+CONTROLLER_EXCESS = 0.10
 #: Library arguments and the options of the commands that set them, for the hints in messages.
 OPTION_FOR = {
     "sample_period": "--sample-period",
@@ -27,6 +30,9 @@ OPTION_FOR = {
     "method": "--solver",
     "output_period": "--output-period",
     "fit_duration": "--fit-duration",
+    "ros_scale": "--ros-scale",
+    "out": "--out",
+    "baseline": "--trig or --quintic",
 }
 
 
@@ -75,14 +81,40 @@ def console(stderr: bool = False):
     from rich.console import Console
 
     stream = sys.stderr if stderr else sys.stdout
-    # a pipe or a file gets a wide table instead of rich's 80-column default
-    width = None if stream.isatty() else 132
+    # a pipe, a file or a CI log gets the 80 columns a terminal would; a terminal its own width
+    width = None if stream.isatty() else 80
     return Console(stderr=stderr, highlight=False, soft_wrap=False, width=width)
+
+
+def nowrap(text: str) -> str:
+    """``text`` without spaces, so a table title wraps around it, not inside it ("h=0.5s")."""
+    return text.replace(" ", "")
 
 
 def warn(message: str) -> None:
     """One warning line on stderr."""
     sys.stderr.write(f"minjerk: warning: {message}\n")
+
+
+def controller_warnings(traj) -> list[str]:
+    """A warning when the samples carry jerk Eq. (20) does not see (a zig-zag), naming the joints."""
+    import numpy as np
+
+    from minjerk_cli.solvers import get_solver
+
+    if not get_solver(traj.method).capabilities.discrete:
+        return []
+    score = traj.score
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(score.cost > 0, score.cost_controller / score.cost, 1.0)
+    bad = np.flatnonzero(ratio > 1.0 + CONTROLLER_EXCESS)
+    if not bad.size:
+        return []
+    worst = int(bad[np.argmax(ratio[bad])])
+    names = ", ".join(traj.knots.joints[j] for j in bad)
+    return [f"{names}: a controller stepping through these samples executes up to {ratio[worst]:.3g}x the jerk "
+            f"cost Eq. 20 reports ({traj.knots.joints[worst]}: {float(score.cost_controller[worst]):.4g} vs "
+            f"{float(score.cost[worst]):.4g}; its stencil cannot see a zig-zag); --solver quintic is smooth at any rate"]
 
 
 def default_outdir(knots_path: Path) -> Path:
@@ -93,41 +125,37 @@ def default_outdir(knots_path: Path) -> Path:
 
 
 def metrics_table(title: str, score, joints: Sequence[str], units: str, violations: Sequence = ()):
-    """Rich table of the per-joint figures of a Score; joints with a violated limit are marked ``!``."""
+    """Rich table of the per-joint figures of a Score; joints with a violated limit are marked ``!``.
+
+    Eight columns of at most seven characters: it fits 80 columns without cutting a number.
+    """
     from rich import box
     from rich.markup import escape
     from rich.table import Table
 
     unit = units or "units"
-    caption = (f"cost = 1/2 sum (jerk^2) h on the grid [{unit}²/s⁵]; knot errors [{unit}]; "
-               f"end = largest |v|,|a|,|j| at t = 0 and T; peaks [{unit}/s, /s², /s³]")
-    table = Table(title=escape(title), title_justify="left", caption=escape(caption), caption_justify="left",
-                  box=box.SIMPLE_HEAD)
     continuous = score.cost_continuous is not None
-    table.add_column("joint", no_wrap=True)
-    table.add_column("cost", justify="right", no_wrap=True)
-    if continuous:
-        table.add_column("∫ cost", justify="right", no_wrap=True)
-    for head in ("knot RMS", "knot max", "end", "peak v", "peak a", "peak j"):
-        table.add_column(head, justify="right", no_wrap=True)
+    caption = (f"ctrl cost = 1/2 sum (Δ³θ/h³)² h, the jerk a controller executes through the samples; "
+               f"Eq.20 = the paper's stencil; " + ("∫ = 1/2 ∫ jerk² dt" if continuous else "zig-zag = alternating "
+               f"component [{unit}]") + f"; costs [{unit}²/s⁵], knot max [{unit}], peaks [{unit}/s, /s², /s³]")
+    table = Table(title=escape(title), title_justify="left", caption=escape(caption), caption_justify="left",
+                  box=box.SIMPLE_HEAD, pad_edge=False)
+    heads = ["joint", "ctrl cost", "Eq.20", "∫ cost" if continuous else "zig-zag", "knot max", "peak v", "peak a",
+             "peak j"]
+    for i, head in enumerate(heads):
+        table.add_column(head, justify="left" if i == 0 else "right", no_wrap=True)
     marks = {(v.joint, v.quantity) for v in violations}
     for j, name in enumerate(joints):
-        end = max(float(abs(score.endpoint[k][:, j]).max()) for k in ("velocity", "acceleration", "jerk"))
-
         def cell(quantity: str, value: float, name: str = name) -> str:
             text = fmt(value)
-            return f"[bold red]{text} ![/]" if (name, quantity) in marks else text
+            return f"[bold red]{text}![/]" if (name, quantity) in marks else text
 
-        label = f"[bold red]{escape(name)} ![/]" if (name, "position") in marks else escape(name)
-        row = [label, fmt(float(score.cost[j]))]
-        if continuous:
-            row.append(fmt(float(score.cost_continuous[j])))
-        row += [
-            fmt(float(score.knot_error_rms[j])), fmt(float(score.knot_error_max[j])), fmt(end),
-            cell("velocity", float(score.peak["velocity"][j])), cell("acceleration", float(score.peak["acceleration"][j])),
-            cell("jerk", float(score.peak["jerk"][j])),
-        ]
-        table.add_row(*row)
+        label = f"[bold red]{escape(name)}![/]" if (name, "position") in marks else escape(name)
+        third = score.cost_continuous[j] if continuous else score.zigzag_max[j]
+        table.add_row(label, fmt(float(score.cost_controller[j])), fmt(float(score.cost[j])), fmt(float(third)),
+                      fmt(float(score.knot_error_max[j])), cell("velocity", float(score.peak["velocity"][j])),
+                      cell("acceleration", float(score.peak["acceleration"][j])),
+                      cell("jerk", float(score.peak["jerk"][j])))
     return table
 
 

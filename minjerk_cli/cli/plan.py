@@ -17,11 +17,14 @@ import typer
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     EXIT_FAILED,
+    EXIT_NUMERICAL,
+    controller_warnings,
     console,
     default_outdir,
     handle_errors,
     metrics_table,
     network_progress,
+    nowrap,
     warn,
 )
 
@@ -44,6 +47,7 @@ class PlanOptions:
     output_period: float | None = None
     fit_duration: bool = False
     ros: bool = False
+    allow_unconverged: bool = False
 
 
 def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=None):
@@ -93,6 +97,10 @@ def _batch_member(args: tuple[Path, PlanOptions, Path]) -> dict:
     except MemoryError:
         return {"file": str(knots), "ok": False, "message": f"{knots}: out of memory", "exit": 3}
     score = traj.score
+    if traj.diagnostics.converged is False and not options.allow_unconverged:
+        return {"file": str(knots), "ok": False, "exit": 3, "out": str(outdir),
+                "message": f"{knots}: the {options.solver} solver did not converge (outputs written, marked "
+                           "unconverged; --allow-unconverged accepts them)"}
     return {"file": str(knots), "ok": True, "out": str(outdir), "samples": int(traj.times.size),
             "cost": float(score.cost.sum()), "knot_error_max": float(score.knot_error_max.max()),
             "violations": len(traj.violations), "converged": traj.diagnostics.converged}
@@ -133,7 +141,7 @@ def batch_folders(files: list[Path], base: Path) -> list[Path]:
 @handle_errors
 def plan_command(
     knots: Annotated[list[Path], typer.Argument(help="Knot table(s): .yaml/.yml (see README) or .csv, or folders of them.", show_default=False)],
-    solver: Annotated[str, typer.Option("--solver", "-s", help="Method: network (the paper's), exact, quintic, trig, tolerance, soft.")] = "network",
+    solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="quintic (the continuous optimum, for robots), exact (the paper's discrete problem), network (the paper's method), trig, tolerance, soft.")] = "quintic",
     config_file: Annotated[Optional[Path], typer.Option("--config", "-c", help="YAML config merged over configs/default.yaml.")] = None,
     sets: Annotated[Optional[list[str]], typer.Option("--set", help="Override one config key: section.key=value (repeatable).")] = None,
     out: Annotated[Optional[str], typer.Option("--out", "-o", help="Output folder (default minjerk-out/<knot file stem>/; for a batch, the parent of one folder per file); '-' writes the trajectory to stdout and everything else to stderr.")] = None,
@@ -148,6 +156,7 @@ def plan_command(
     fit_duration: Annotated[bool, typer.Option("--fit-duration", help="Plan with the shortest duration on the grid that meets the knot file's limits.")] = False,
     fmt_name: Annotated[str, typer.Option("--format", "-f", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
+    allow_unconverged: Annotated[bool, typer.Option("--allow-unconverged", help="Exit 0 even when an iterative method (the network) stops before converging (its outputs are written and marked either way).")] = False,
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     from minjerk_cli.cli.common import plan_options
@@ -160,7 +169,8 @@ def plan_command(
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
     options = PlanOptions(solver=solver, config=config, plots=plots, derivatives=derivatives,
                           sample_period=sample_period, duration=duration, units=units, tolerance=tolerance,
-                          output_period=output_period, fit_duration=fit_duration, ros=fmt_name == "ros")
+                          output_period=output_period, fit_duration=fit_duration, ros=fmt_name == "ros",
+                          allow_unconverged=allow_unconverged)
     files = expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":
@@ -177,6 +187,8 @@ def plan_command(
     diag = traj.diagnostics
     if diag.converged is False:
         warn(f"the {solver} solver did not converge: {diag.reason or 'stopped early'}")
+    for line in controller_warnings(traj):
+        warn(line)
     for v in traj.score.violations:
         warn(f"limit: {v.joint} {v.quantity} reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})")
     if traj.output is not None:
@@ -189,9 +201,12 @@ def plan_command(
         table = traj.knots
         where = "" if to_stdout else f" -> {outdir}"
         rate = f", written at {traj.output.period:g} s" if traj.output is not None else ""
+        mark = " (NOT CONVERGED)" if diag.converged is False else ""
         console(stderr=to_stdout).print(metrics_table(
-            f"{table.name}: {solver} solver, {traj.times.size} samples at h = {table.sample_period:g} s{rate}{where}",
-            traj.score, table.joints, table.units, traj.violations))
+            f"{table.name}: {solver} solver{mark}, {traj.times.size} samples at {nowrap(f'h = {table.sample_period:g} s')}"
+            f"{rate}{where}", traj.score, table.joints, table.units, traj.violations))
+    if diag.converged is False and not allow_unconverged:
+        raise typer.Exit(EXIT_NUMERICAL)
 
 
 def _run_batch(files: list[Path], options: PlanOptions, base: Path, jobs: int, quiet: bool) -> int:

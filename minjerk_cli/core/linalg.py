@@ -58,7 +58,7 @@ def band_storage(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, size: int
     --------
     >>> import numpy as np
     >>> ab = band_storage(np.array([0, 1, 1]), np.array([0, 0, 1]), np.array([2.0, 1.0, 3.0]), 2, 1, 1)
-    >>> ab.shape, ab[2, 0], ab[3, 0], ab[2, 1]
+    >>> ab.shape, float(ab[2, 0]), float(ab[3, 0]), float(ab[2, 1])
     ((4, 2), 2.0, 1.0, 3.0)
     """
     ab = np.zeros((2 * kl + ku + 1, size))

@@ -614,9 +614,9 @@ def publish_single(path: Path, write: Callable[[Path], None], *, same_as: Path |
     """
     path = Path(path)
     if path.is_dir():
-        raise InputError(f"{path}: is a folder; --out takes a file name")
+        raise InputError(f"{path}: is a folder; the output must be a file name", keyword="out")
     if same_as is not None and path.exists() and Path(same_as).exists() and os.path.samefile(path, same_as):
-        raise InputError(f"{path}: --out would overwrite the input")
+        raise InputError(f"{path}: the output would overwrite the input", keyword="out")
     check_target(path.parent)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

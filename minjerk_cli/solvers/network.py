@@ -27,9 +27,13 @@ system, with its sparse Jacobian, to scipy's BDF or Radau.
 
 Stopping, energy and stability
 ------------------------------
-A run stops at the first convergence check where ``max|dtheta/dt|`` and
-``max|g|`` are below ``network.tolerance`` for every column, or at
-``network.max_time``.  Checks (and records of the Lyapunov energy E of
+``network.tolerance`` is relative to each joint's knot span.  A run stops at
+the first convergence check where, for every column, ``max|dtheta/dt|``,
+``max|g|`` and the distance ``max|theta - theta*|`` to the network's fixed
+point (the exact optimum, which the piecewise solve gives in O(N)) are below
+the tolerance times the span, or at ``network.max_time``; ``converged`` is
+reported true only when the chosen trajectory's distance to the fixed point
+and its knot errors are within that tolerance.  Checks (and records of the Lyapunov energy E of
 Eq. 6) come every ``check_every`` steps at first and then at most 1/64 of the
 elapsed steps apart.  Before any RK4 integration the largest eigenvalue of the
 system is estimated (Lanczos on the symmetric block ``2A + G^T C G``, which
@@ -286,10 +290,48 @@ class RunOutcome:
     trace_energy: np.ndarray    # (T, K)
 
 
-def _check(net: Network, y: np.ndarray, forcing: np.ndarray, tol: float):
+@dataclass(eq=False)
+class Target:
+    """What "converged" means for every column of a run.
+
+    ``tol`` (K,) is ``network.tolerance`` times the column's knot span (the
+    tolerance is relative, so a stage moving micrometres in metres is held to
+    the same standard as an arm moving degrees); ``theta`` (n, K) is the
+    network's fixed point, the exact optimum of the discrete problem.  A
+    column has converged when its residuals max|dtheta/dt|, max|g| and its
+    distance max|theta - theta*| are all below ``tol``.
+    """
+
+    tol: np.ndarray
+    theta: np.ndarray
+
+    def tile(self, reps: int) -> Target:
+        return Target(np.tile(self.tol, reps), np.tile(self.theta, (1, reps)))
+
+
+def _check(net: Network, y: np.ndarray, forcing: np.ndarray, target: Target):
     dtheta, g = net.residuals(y, forcing)
     worst = np.maximum(np.max(np.abs(dtheta), axis=0), np.max(np.abs(g), axis=0))
-    return worst < tol, net.energy(dtheta, g), dtheta, g
+    worst = np.maximum(worst, np.max(np.abs(y[:net.n_theta] - target.theta), axis=0))
+    ratio = worst / target.tol
+    return ratio < 1.0, net.energy(dtheta, g), ratio
+
+
+def _fixed_point(problem: Problem) -> np.ndarray:
+    """The network's fixed point: the exact minimizer of the discrete problem (N+1, K)."""
+    from minjerk_cli.core.piecewise import PiecewiseFactor, check_constraints
+
+    fixed = problem.fixed_values
+    samples = PiecewiseFactor(problem).solve(fixed)
+    check_constraints(problem, samples, fixed, "the network's fixed point")
+    return samples
+
+
+def column_scale(values: np.ndarray) -> np.ndarray:
+    """The knot span of every column [units]: what the relative tolerance is relative to."""
+    span = values.max(axis=0) - values.min(axis=0)
+    fallback = np.maximum(np.abs(values).max(axis=0), np.finfo(float).tiny)
+    return np.where(span > 0, span, fallback)
 
 
 def _rk4_engine(net: Network, params: dict):
@@ -300,11 +342,11 @@ def _rk4_engine(net: Network, params: dict):
     max_steps = max(1, int(math.floor(params["max_time"] / step + 1e-9)))
     work = float(net.size) * max_steps
     if work > params["max_neuron_steps"]:
-        raise InputError(
+        raise NumericalError(
             f"network.max_time: rk4 stepped one step at a time would take up to {max_steps:,} steps of "
             f"{net.size:,} neurons ({work:.2g} neuron-steps, limit network.max_neuron_steps = "
-            f"{params['max_neuron_steps']:.2g}); use --solver exact (the network's fixed point, any rate), "
-            f"or --set network.integrator=stiff (at M = {int(net.problem.interval_samples.max())} samples per "
+            f"{params['max_neuron_steps']:.2g}); use the exact method (the network's fixed point, any rate), "
+            f"or network.integrator = stiff (at M = {int(net.problem.interval_samples.max())} samples per "
             "knot interval the network needs network time ~1e8 (M/80)^6 to converge), or a smaller "
             "network.max_time"
         )
@@ -318,16 +360,15 @@ def _noise_floor(net: Network, y: np.ndarray, forcing: np.ndarray, rate: float) 
 
 
 def _run_rk4(net: Network, engine, y0: np.ndarray, forcing: np.ndarray, params: dict, rate: float,
-             progress: Callable | None, label: dict) -> RunOutcome:
+             progress: Callable | None, label: dict, target: Target) -> RunOutcome:
     step = params["step"]
-    tol = params["tolerance"]
     max_steps = max(1, int(math.floor(params["max_time"] / step + 1e-9)))
     every = int(params["check_every"])
     floor = _noise_floor(net, y0, forcing, rate)
     propagate = engine.bind(forcing)
     y = y0
     k = 0
-    ok, energy, _, _ = _check(net, y, forcing, tol)
+    ok, energy, _ = _check(net, y, forcing, target)
     converged_time = np.where(ok, 0.0, np.nan)
     times, energies = [0.0], [energy]
     while not ok.all() and k < max_steps:
@@ -335,7 +376,7 @@ def _run_rk4(net: Network, engine, y0: np.ndarray, forcing: np.ndarray, params: 
         delta = min(every << q, max_steps - k)
         y = propagate.advance(y, delta)
         k += delta
-        ok, new_energy, _, _ = _check(net, y, forcing, tol)
+        ok, new_energy, _ = _check(net, y, forcing, target)
         if not np.isfinite(y).all() or not np.isfinite(new_energy).all():
             raise NumericalError(f"the network diverged at network time {k * step:g}: the state is no longer finite")
         rising = new_energy > energy * (1.0 + ENERGY_RISE) + floor
@@ -356,13 +397,12 @@ def _run_rk4(net: Network, engine, y0: np.ndarray, forcing: np.ndarray, params: 
 
 
 def _run_stiff(net: Network, engine, y0: np.ndarray, forcing: np.ndarray, params: dict, rate: float,
-               progress: Callable | None, label: dict) -> RunOutcome:
+               progress: Callable | None, label: dict, target: Target) -> RunOutcome:
     import scipy.sparse as sp
     from scipy.integrate import solve_ivp
 
     size, cols = y0.shape
-    tol = params["tolerance"]
-    ok0, e0, _, _ = _check(net, y0, forcing, tol)
+    ok0, e0, _ = _check(net, y0, forcing, target)
     if ok0.all():
         return RunOutcome(y0, ok0, 0.0, 0, np.zeros(cols), np.array([0.0]), e0[None])
     jac = sp.kron(sp.identity(cols, format="csr"), net.jac, format="csr")
@@ -377,17 +417,16 @@ def _run_stiff(net: Network, engine, y0: np.ndarray, forcing: np.ndarray, params
         # called at every accepted step: record the energy there (no stored trajectory)
         nonlocal conv_time
         state = y.reshape(cols, size).T
-        ok, e, dtheta, g = _check(net, state, forcing, tol)
+        ok, e, ratio = _check(net, state, forcing, target)
         if t > trace_t[-1]:
             trace_t.append(float(t))
             trace_e.append(e)
             conv_time = np.where(np.isnan(conv_time) & ok, t, conv_time)
             if progress is not None:
                 progress(time=float(t), max_time=params["max_time"], **label)
-        worst = max(float(np.max(np.abs(dtheta))), float(np.max(np.abs(g))))
         # stop at half the tolerance: the event is located on the interpolant, whose residuals
         # carry rounding noise of a few 1e-4 relative at this level, and the final check is at tol
-        return math.log(max(worst, 1e-300) / (STIFF_EVENT_FRACTION * tol))
+        return math.log(max(float(np.max(ratio)), 1e-300) / STIFF_EVENT_FRACTION)
 
     done.terminal = True
     done.direction = -1
@@ -403,7 +442,7 @@ def _run_stiff(net: Network, engine, y0: np.ndarray, forcing: np.ndarray, params
     final = final.reshape(cols, size).T
     if not np.isfinite(final).all():
         raise NumericalError("the network diverged under the stiff integrator: the state is no longer finite")
-    ok, e, _, _ = _check(net, final, forcing, tol)
+    ok, e, _ = _check(net, final, forcing, target)
     # the solver's last accepted step may lie beyond the located event: keep the record to end_t
     keep = [i for i, t in enumerate(trace_t) if t < end_t]
     trace_t = [trace_t[i] for i in keep] + [end_t]
@@ -467,11 +506,14 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
     run = _run_rk4 if params["integrator"] == "rk4" else _run_stiff
     engine = _rk4_engine(net, params) if params["integrator"] == "rk4" else None
 
+    optimum = _fixed_point(problem)
+    scale = column_scale(problem.values)
+    target = Target(params["tolerance"] * scale, optimum[1:-1])
     theta0, init_used = initial_theta(problem, params["init"])
     y0 = np.concatenate([theta0, np.full((net.n_lambda, joints), params["lambda_initial"])], axis=0)
     restarts = int(anneal["restarts"]) if anneal["enabled"] else 0
     label = {"restart": 0, "restarts": restarts}
-    first = run(net, engine, y0, net.forcing, params, rate, progress, label)
+    first = run(net, engine, y0, net.forcing, params, rate, progress, label, target)
 
     states = [first.state]
     runs = [{"index": 0, "kind": "initial", "network_time": first.time, "steps": first.steps,
@@ -485,7 +527,8 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
         start[:, :n] += radius * direction * math.sqrt(n)
         batch = np.concatenate(list(start), axis=1)  # columns: restart-major, joint-minor
         forcing = np.tile(net.forcing, (1, restarts))
-        again = run(net, engine, batch, forcing, params, rate, progress, {"restart": 1, "restarts": restarts})
+        again = run(net, engine, batch, forcing, params, rate, progress, {"restart": 1, "restarts": restarts},
+                    target.tile(restarts))
         for r in range(restarts):
             cols = slice(r * joints, (r + 1) * joints)
             states.append(again.state[:, cols])
@@ -507,7 +550,7 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
             "knot_error_max": np.max(np.abs(kerr[i]), axis=0).tolist(),
             "constraint_error_max": g_max[i].tolist(),
         })
-    feasible = g_max <= params["tolerance"]
+    feasible = g_max <= target.tol[None]
     best = np.where(feasible.any(axis=0),
                     np.argmin(np.where(feasible, cost, np.inf), axis=0),
                     np.argmin(g_max, axis=0))
@@ -515,7 +558,12 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
     state = np.stack([states[best[j]][:, j] for j in range(joints)], axis=1)
     dtheta, g = net.residuals(state, net.forcing)
     run_converged = np.array([runs[best[j]]["converged"][j] for j in range(joints)])
-    converged = bool(run_converged.all() and feasible[best, np.arange(joints)].all())
+    # the verdict is checked on the chosen trajectory itself: its distance to the fixed point and
+    # its knot errors, both within the relative tolerance
+    distance = np.max(np.abs(chosen - optimum), axis=0)
+    knot_error = np.max(np.abs(chosen[problem.knot_index] - problem.values), axis=0)
+    within = (distance <= target.tol) & (knot_error <= target.tol)
+    converged = bool(run_converged.all() and feasible[best, np.arange(joints)].all() and within.all())
 
     info = {
         "integrator": params["integrator"],
@@ -527,6 +575,8 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
         "init": init_used,
         "lambda_initial": params["lambda_initial"],
         "tolerance": params["tolerance"],
+        "tolerance_units": (params["tolerance"] * scale).tolist(),
+        "distance_to_optimum_relative": (distance / scale).tolist(),
         "converged_time": [None if math.isnan(x) else _clean_time(x) for x in first.converged_time],
         "final_residuals": {
             "dtheta_max": np.max(np.abs(dtheta), axis=0).tolist(),
@@ -541,14 +591,17 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
     }
     reason = None
     if not converged:
-        reason = (f"stopped at network.max_time = {params['max_time']:g} before max|dtheta/dt| and "
-                          f"max|g| fell below network.tolerance = {params['tolerance']:g} (the network's slowest decay rate "
-                          f"falls like M^-6, with M = {int(problem.interval_samples.max())} samples per knot "
-                          "interval here); raise network.max_time, or use --solver exact for the same fixed "
-                          "point at any sampling rate")
+        worst = int(np.argmax(distance / target.tol))
+        reason = (f"stopped at network time {first.time:g} (network.max_time = {params['max_time']:g}) "
+                  f"{float(distance[worst] / scale[worst]):.3g} of the knot span from the exact fixed point "
+                  f"(joint {problem.column_names[worst]}), above network.tolerance = {params['tolerance']:g} "
+                  f"(relative); the network's slowest decay rate falls like M^-6, with "
+                  f"M = {int(problem.interval_samples.max())} samples per knot interval here: raise "
+                  "network.max_time, or use the exact method for the same fixed point at any sampling rate")
     diagnostics = Diagnostics(
         method=info.pop("propagation"), converged=converged, reason=reason,
-        network_time=_clean_time(first.time), steps=int(first.steps), restarts=restarts, details=info,
+        network_time=_clean_time(first.time), steps=int(first.steps), restarts=restarts,
+        distance_to_optimum=distance, details=info,
     )
     return Result(solver="network", problem=problem, samples=np.ascontiguousarray(chosen), diagnostics=diagnostics,
                   traces={"energy_time": first.trace_time, "energy": first.trace_energy})

@@ -32,7 +32,7 @@ class QuinticSpline:
     --------
     >>> import numpy as np
     >>> s = QuinticSpline(np.array([0.0, 2.0]), np.array([[0.0], [1.0]]))
-    >>> s(np.array([1.0]))[0, 0], s(np.array([0.0]), 1)[0, 0]
+    >>> float(s(np.array([1.0]))[0, 0]), float(s(np.array([0.0]), 1)[0, 0])
     (0.5, 0.0)
     """
 
