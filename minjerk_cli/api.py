@@ -311,6 +311,39 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
                       config=config, knots_file=knots_file, batch=None if values is None else values.shape[0])
 
 
+#: How many whole numbers of output periods either side of the duration are tried for a hint.
+_HINT_SEARCH = 20000
+
+
+def _check_output_period(knots: Knots, period: float) -> None:
+    """Refuse an output period the duration is not a whole number of, suggesting durations that work."""
+    from minjerk_cli.resample import output_times
+
+    try:
+        output_times(0.0, knots.duration, period, "output_period")
+    except InputError as exc:
+        count = knots.duration / period if np.isfinite(period) and period > 0 else None
+        if count is None or not np.isfinite(count):
+            raise
+
+        def works(k: int) -> bool:
+            try:
+                knots.with_duration(k * period)
+                return True
+            except InputError:
+                return False
+
+        base = int(np.floor(count))
+        below = next((k for k in range(base, max(0, base - _HINT_SEARCH), -1) if k >= 1 and works(k)), None)
+        above = next((k for k in range(base + 1, base + 1 + _HINT_SEARCH) if works(k)), None)
+        found = [f"{float(f'{k * period:.12g}'):g} s" for k in (below, above) if k is not None]
+        if not found:
+            raise
+        raise InputError(f"{knots.source}: output_period {period:g}: the duration {knots.duration:g} s is {count:.6g} periods, not a "
+                         f"whole number; durations that keep the knots on the h = {knots.sample_period:g} s grid and "
+                         f"are whole numbers of periods: {' or '.join(found)}", keyword="output_period") from exc
+
+
 def _attach_output(traj: Trajectory, period: float, *, fitting: bool) -> None:
     """The trajectory on the grid ``0, p, ..., T`` and its limit violations."""
     from minjerk_cli.resample import output_times, resample
@@ -416,9 +449,7 @@ def plan(
         raise InputError("values: a batch is planned as given; fit_duration and output_period take one table",
                          keyword="values")
     if output_period is not None and not fit_duration:
-        from minjerk_cli.resample import output_times
-
-        output_times(0.0, knots.duration, output_period)  # a bad period fails before planning
+        _check_output_period(knots, output_period)  # a bad period fails before planning
 
     def make(table: Knots) -> Trajectory:
         traj = _solve(table, method, cfg, batch, progress, knots_file)

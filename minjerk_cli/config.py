@@ -237,13 +237,10 @@ def parse_assignment(text: str, option: str = "--set") -> tuple[str, str, str]:
 
 def apply_set(config: dict, text: str, option: str = "--set") -> dict:
     """Apply one ``--set section.key=value`` (the value is read as YAML, then typed)."""
-    import yaml
+    from minjerk_cli.safe_yaml import load
 
     section, key, raw = parse_assignment(text, option)
-    try:
-        value = yaml.safe_load(raw) if raw else raw
-    except yaml.YAMLError:
-        value = raw
+    value = load(raw, f"{option} {section}.{key}", what="value") if raw else raw
     return merge(config, {section: {key: value}}, option)
 
 
@@ -256,7 +253,7 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
         For a missing or invalid file, an unknown section or key, or a value of
         the wrong type or range, naming the file (or option) and the key.
     """
-    import yaml
+    from minjerk_cli.safe_yaml import load
 
     config = defaults()
     if path is not None:
@@ -267,14 +264,7 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
             raise InputError(f"{path}: config file not found") from None
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"{path}: cannot read config: {exc}") from None
-        try:
-            doc = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-            raise InputError(f"{path}: invalid YAML: {where}{problem}") from None
-        config = merge(config, doc or {}, str(path))
+        config = merge(config, load(text, str(path)) or {}, str(path))
     for text in sets:
         config = apply_set(config, text)
     return config

@@ -316,13 +316,9 @@ def check_joint_names(joints: tuple[str, ...], source: str, fieldname: str) -> N
 
 def _brief(value: Any, limit: int = 60) -> str:
     """A repr for messages: bounded length, control characters escaped."""
-    import reprlib
+    from minjerk_cli.safe_yaml import brief
 
-    r = reprlib.Repr()
-    r.maxstring = r.maxother = limit
-    r.maxlist = r.maxtuple = r.maxdict = 6
-    text = r.repr(value)
-    return text if len(text) <= 2 * limit else text[:limit] + "..." + text[-limit // 2:]
+    return brief(value, limit)
 
 
 def _value_table(raw: Any, source: str, fieldname: str) -> np.ndarray:
@@ -499,13 +495,14 @@ def _equal_times(duration: float, n_knots: int, h: float, source: str) -> np.nda
     whole = round(per_interval)
     if abs(per_interval - whole) > GRID_RTOL * max(1.0, per_interval) or whole < 1:
         # suggest only spacings that _check_spacing accepts
+        # the controller period is fixed: suggest durations at this h, not another h
         fewest = MIN_TWO_KNOT_SAMPLES if n_knots == 2 else MIN_KNOT_SPACING
         options = sorted({max(m, fewest) for m in (math.floor(per_interval), math.ceil(per_interval))})
-        hint = " or ".join(f"h = {duration / ((n_knots - 1) * m):.10g} s (M = {m})" for m in options)
+        hint = " or ".join(f"{seconds(m * (n_knots - 1) * h):g} s (M = {m})" for m in options)
         raise InputError.at(
             source, "duration",
             f"T/((L-1)h) = {duration:g}/({n_knots - 1}*{h:g}) = {per_interval:.6g} samples per knot "
-            f"interval is not a whole number; use {hint}, or give explicit times",
+            f"interval is not a whole number; at h = {h:g} s use a duration of {hint}, or give explicit times",
         )
     index = np.arange(n_knots, dtype=np.int64) * whole
     return grid_times(index, h)
@@ -616,17 +613,10 @@ def _read_text(path: Path) -> str:
 
 
 def parse_yaml(text: str, source: str) -> Any:
-    """One YAML document as plain data, or an InputError naming the line."""
-    import yaml
+    """One YAML document as plain data (aliases, depth and duplicate keys bounded), or an InputError."""
+    from minjerk_cli.safe_yaml import load
 
-    try:
-        # libyaml's C loader where installed: 10x faster on long knot tables (4.4 s -> 0.7 s at 10^4 knots)
-        return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError(f"{source}: invalid YAML: {where}{problem}") from None
+    return load(text, source)
 
 
 def _load_yaml(path: Path, h_override: float | None, t_override: float | None,

@@ -55,9 +55,12 @@ def output_times(start: float, stop: float, period: float, option: str = "--outp
     count = span / period
     whole = round(count)
     if whole < 1 or abs(count - whole) > GRID_RTOL * max(1.0, count):
-        lower = span / max(1, int(np.floor(count)))
-        raise InputError(f"{option} {period:g}: the duration {span:g} s is not a whole number of periods "
-                         f"({count:.6g}); use a period that divides it, e.g. {lower:.12g}")
+        # the controller period is fixed: suggest durations that are whole numbers of it
+        below, above = max(1, int(np.floor(count))), int(np.ceil(count))
+        hint = " or ".join(f"{float(f'{k * period:.12g}'):g} s" for k in sorted({below, above}))
+        raise InputError(f"{option} {period:g}: the duration {span:g} s is {count:.6g} periods, not a whole "
+                         f"number; plan a duration of {hint} (a whole number of periods)",
+                         keyword="output_period" if option == "output_period" else None)
     if whole + 1 > MAX_OUTPUT_SAMPLES:
         raise InputError(f"{option} {period:g}: {whole + 1} output samples; at most {MAX_OUTPUT_SAMPLES}")
     return start + period * np.arange(whole + 1)

@@ -368,17 +368,11 @@ _MOVEIT_KEYS = tuple(_MOVEIT_FLAGS) + tuple(v for vs in _MOVEIT_FLAGS.values() f
 def _parse_yaml(text: str, source: str) -> Any:
     """The one YAML entry point of this module: one document -> Python data.
 
-    Raises InputError for invalid YAML, naming the line and column.
+    Raises InputError for invalid YAML (aliases, depth and duplicate keys bounded), naming the line.
     """
-    import yaml
+    from minjerk_cli.safe_yaml import load
 
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError(f"{source}: invalid YAML: {where}{problem}") from None
+    return load(text, source)
 
 
 def _moveit_joint(name: str, spec: Any, source: str) -> DescribedJoint:

@@ -128,7 +128,7 @@ BAD_TABLES = {
     "huge_integer_value": (
         dict(knots=("[0, 0]", "[10, 1" + "0" * 400 + "]", "[5, 5]")),
         # a 401-digit value is elided in the middle: an error line stays short
-        r"knots\[1\]\[1\]: expected a finite number, got 10{10,}\.\.\.0{10,}$"),
+        r"knots\[1\]\[1\]: expected a finite number, got 10{10,}…0{10,}$"),
     "one_knot": (
         dict(knots=("[0, 0]",)),
         r"knots: needs at least 2 knots \(start and end\), got 1"),
@@ -272,7 +272,7 @@ def test_invalid_yaml_control_character(write_file, tmp_path):
     path = write_file("k.yaml", "joints: [a]\x07\n")
     out = tmp_path / "out"
     r = invoke(["plan", path, "--out", out])
-    assert_input_error(r, rf"{re.escape(str(path))}: invalid YAML: unacceptable character #x0007", out)
+    assert_input_error(r, rf"{re.escape(str(path))}: invalid YAML: line \d+, column \d+: unacceptable character '\\x07'", out)
 
 
 def test_problem_too_large_for_memory_is_refused_before_allocating(minjerk, write_file, tmp_path):
@@ -319,19 +319,20 @@ def test_unknown_solver_subprocess(minjerk, tmp_path):
     ("duration: 0.25", ("[0, 0]", "[10, 20]", "[5, 5]"), {3}),  # M = 1 or 2 would break the 3-sample rule
     ("duration: 0.45", ("[0, 0]", "[10, 20]"), {5}),  # a two-knot table needs M >= 5
 ], ids=["M10.25", "M1.25", "two-knot-M4.5"])
-def test_duration_off_the_grid_suggests_a_working_h(timing, knots, expect_m, write_file, tmp_path):
+def test_duration_off_the_grid_suggests_durations_at_this_h(timing, knots, expect_m, write_file, tmp_path):
+    """The controller period is fixed: the hint is a duration that works at this h, not another h."""
     path = write_file("k.yaml", knot_text(timing=timing, knots=knots))
     out = tmp_path / "out"
     r = invoke(["plan", path, "--solver", "exact", "--no-plots", "--out", out])
     line = assert_input_error(
         r, rf"{re.escape(str(path))}: duration: T/\(\(L-1\)h\) = .* samples per knot interval is not a whole "
-           r"number; use h = ", out)
-    suggestions = re.findall(r"h = ([\d.e+-]+) s \(M = (\d+)\)", line)
+           r"number; at h = 0\.1 s use a duration of ", out)
+    suggestions = re.findall(r"([\d.e+-]+) s \(M = (\d+)\)", line)
     assert {int(m) for _, m in suggestions} == expect_m
-    for h, m in suggestions:
+    for t, m in suggestions:
         ok = tmp_path / f"ok_{m}"
-        r = invoke(["plan", path, "--solver", "exact", "--no-plots", "-q", "--sample-period", h, "--out", ok])
-        assert r.exit_code == 0, f"suggested h = {h} fails: {r.stderr}"
+        r = invoke(["plan", path, "--solver", "exact", "--no-plots", "-q", "--duration", t, "--out", ok])
+        assert r.exit_code == 0, f"suggested duration {t} fails: {r.stderr}"
         _, data = read_csv(ok / "trajectory.csv")
         assert data.shape[0] == (len(knots) - 1) * int(m) + 1
 
@@ -444,7 +445,7 @@ def test_config_with_control_character_is_one_line(write_file, tmp_path):
     cfg = write_file("cfg.yaml", "network:\n  step: 0.1\x07\n")
     out = tmp_path / "out"
     r = invoke(["plan", PUMA, "--config", cfg, "--out", out])
-    assert_input_error(r, rf"{re.escape(str(cfg))}: invalid YAML: unacceptable character #x0007", out)
+    assert_input_error(r, rf"{re.escape(str(cfg))}: invalid YAML: line \d+, column \d+: unacceptable character '\\x07'", out)
 
 
 # ---------------------------------------------------------------------------
@@ -591,7 +592,10 @@ def test_exact_table_on_stdout(exact_run):
     assert "exact solver" in proc.stdout and "71 samples" in proc.stdout
     for j in JOINTS6:
         assert re.search(rf"^\s*{j}\s", proc.stdout, re.M), j
-    assert proc.stderr == ""
+    # the discrete optimum zig-zags at h = 0.5 s: one warning line naming the joints and the quintic
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("minjerk: warning: j1, j2, j3, j4, j5, j6: a controller"), lines
+    assert "--solver quintic" in lines[0]
 
 
 def test_derivatives_columns(tmp_path):
@@ -651,9 +655,9 @@ def test_config_and_set_reach_the_report(write_file, tmp_path):
 # the network (default) solver and sweep
 
 
-def test_plan_default_solver_is_the_network(minjerk, tmp_path):
+def test_plan_network_solver(minjerk, tmp_path):
     out = tmp_path / "out"
-    proc = minjerk(["plan", PUMA, "--out", out, "-q"], cwd=tmp_path)
+    proc = minjerk(["plan", PUMA, "--solver", "network", "--out", out, "-q"], cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     report = json.loads((out / "report.json").read_text())
     assert report["solver"] == "network"

@@ -55,7 +55,7 @@ def test_no_continuous_cost_below_the_quintic(puma_comparison):
 
 
 def test_a_baseline_is_required():
-    with pytest.raises(InputError, match="choose a baseline: --trig"):
+    with pytest.raises(InputError, match=r"choose a baseline: trig \(the paper.s\) and/or quintic"):
         compare(load_knots(PUMA), defaults(), "exact", trig=False, quintic=False)
 
 
@@ -94,7 +94,7 @@ def test_out_writes_csv_json_and_overlays(minjerk, tmp_path):
     assert header[:2] == ["joint", "trig_cost"] and "exact_cost" in header and "quintic_cost" in header
     assert len(run.stdout.splitlines()) == 1 + 6 + 1
     assert json.loads((out / "compare.json").read_text())["methods"] == ["trig", "exact", "quintic"]
-    assert sorted(p.name for p in out.glob("compare_*.png")) == [f"compare_j{j}.png" for j in range(1, 7)]
+    assert (out / "compare.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_unknown_format_is_refused(minjerk, tmp_path):

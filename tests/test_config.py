@@ -206,7 +206,7 @@ BAD_FILES = {
     "float-inf": ("network:\n  tolerance: .inf\n", r"^{path}: network\.tolerance: expected a finite number, got inf$"),
     "huge-int": ("network:\n  step: 1" + "0" * 400 + "\n", r"^{path}: network\.step: expected a finite number"),
     "invalid-yaml": ("network: {\n", r"^{path}: invalid YAML: line \d+, column \d+: "),
-    "control-character": ("network:\n  step: 0.1\x01\n", r"^{path}: invalid YAML: unacceptable character #x0001"),
+    "control-character": ("network:\n  step: 0.1\x01\n", r"^{path}: invalid YAML: line \d+, column \d+: unacceptable character '\\x01'"),
 }
 
 

@@ -59,7 +59,7 @@ def test_tolerance_with_a_solver_that_ignores_it_is_refused(minjerk, tmp_path):
 
 def test_stale_outputs_of_an_earlier_run_are_removed(minjerk, tmp_path):
     out = tmp_path / "o"
-    assert minjerk(["plan", PUMA, "--out", out, "--format", "ros"], tmp_path).returncode == 0
+    assert minjerk(["plan", PUMA, "--solver", "network", "--out", out, "--format", "ros"], tmp_path).returncode == 0
     assert (out / "energy.png").exists() and (out / "trajectory.ros.yaml").exists()
     assert minjerk(["plan", PUMA, "--solver", "exact", "--out", out, "--no-plots"], tmp_path).returncode == 0
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["report.json", "trajectory.csv"]
@@ -67,7 +67,8 @@ def test_stale_outputs_of_an_earlier_run_are_removed(minjerk, tmp_path):
 
 def test_network_output_at_controller_rate_is_rest_to_rest(minjerk, tmp_path):
     out = tmp_path / "o"
-    assert minjerk(["plan", PUMA, "--output-period", "0.05", "--out", out, "--no-plots", "--derivatives"],
+    assert minjerk(["plan", PUMA, "--solver", "network", "--output-period", "0.05", "--out", out, "--no-plots",
+                    "--derivatives"],
                    tmp_path).returncode == 0
     data = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     assert "zero end velocity" in json.loads((out / "report.json").read_text())["output"]["method"]

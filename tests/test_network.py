@@ -369,7 +369,8 @@ def test_unstable_step_just_below_limit_is_accepted(puma, puma_result):
 
 def test_cli_refuses_unstable_step(tmp_path):
     out = tmp_path / "out"
-    run = run_minjerk(["plan", PUMA, "--set", "network.step=1", "--out", out, "--quiet"], tmp_path)
+    run = run_minjerk(["plan", PUMA, "--solver", "network", "--set", "network.step=1", "--out", out, "--quiet"],
+                      tmp_path)
     assert run.returncode == 2, run.stderr
     assert "largest stable step" in run.stderr
     assert not out.exists()
@@ -678,7 +679,8 @@ def test_divergence_overflow_is_caught(small):
     theta0, _ = nw.initial_theta(small, "trig")
     y0 = np.vstack([theta0, np.zeros((net.n_lambda, 3))])
     with np.errstate(all="ignore"), pytest.raises(NumericalError, match=r"no longer finite"):
-        nw._run_rk4(net, nw.RK4Powers(net, 5.0), y0, net.forcing, params, rate, None, {})
+        target = nw.Target(np.full(3, 1e-9), np.zeros((net.n_theta, 3)))
+        nw._run_rk4(net, nw.RK4Powers(net, 5.0), y0, net.forcing, params, rate, None, {}, target)
 
 
 def test_divergence_cli_writes_nothing(tmp_path, monkeypatch, no_step_limit):
@@ -688,7 +690,8 @@ def test_divergence_cli_writes_nothing(tmp_path, monkeypatch, no_step_limit):
 
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "out"
-    result = CliRunner().invoke(app, ["plan", str(PUMA), "--set", "network.step=0.06", "--out", str(out), "--quiet"])
+    result = CliRunner().invoke(app, ["plan", str(PUMA), "--solver", "network", "--set", "network.step=0.06",
+                                      "--out", str(out), "--quiet"])
     assert result.exit_code == 3, result.output
     assert "diverged" in result.output
     assert not out.exists()

@@ -397,16 +397,18 @@ def test_output_period_keeps_the_planned_samples(planned_01, work):
             np.testing.assert_allclose(fine, want, rtol=0, atol=1e-12 * np.abs(table.values).max())
 
 
-def test_output_period_that_does_not_divide_exits_2_with_a_usable_suggestion(work):
+def test_output_period_that_does_not_divide_exits_2_with_usable_durations(work):
+    """The controller period is fixed: the hint is durations that are whole numbers of it (knots on the grid)."""
     out = work / "bad_period"
     r = run_minjerk(["plan", PUMA, "--solver", "exact", "--no-plots", "--output-period", "0.3", "--out", out], work)
-    assert_input_error(r, r"--output-period 0\.3: the duration 35 s is not a whole number of periods")
+    assert_input_error(r, r"output_period 0\.3: the duration 35 s is 116\.667 periods, not a whole number; "
+                          r"durations that .* are whole numbers of periods: 31\.5 s or 42 s \(option --output-period\)$")
     assert not out.exists()
-    suggested = re.search(r"e\.g\. (\S+)$", r.stderr.strip()).group(1)
-    count = 35.0 / float(suggested)
-    assert abs(count - round(count)) < 1e-9 * count  # the suggestion divides the duration
-    report = plan(work, PUMA, work / "suggested_period", "--solver", "exact", "--output-period", suggested)
-    assert report["output"]["samples"] == round(count) + 1
+    for suggested in re.findall(r"([\d.]+) s(?: or|\s\()", r.stderr.split("periods:")[1]):
+        count = float(suggested) / 0.3
+        report = plan(work, PUMA, work / f"at_{suggested}", "--solver", "exact", "--duration", suggested,
+                      "--output-period", "0.3")
+        assert report["output"]["samples"] == round(count) + 1
 
 
 def test_resample_command_matches_the_library(exact_puma, work):
@@ -424,7 +426,7 @@ def test_resample_command_matches_the_library(exact_puma, work):
     np.testing.assert_allclose(got_t, want.times, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(got_v[::5], values)  # planned samples kept exactly
     bad = run_minjerk(["resample", out / "trajectory.csv", "--period", "0.3"], work)
-    assert_input_error(bad, r"--period 0\.3: the duration 35 s is not a whole number")
+    assert_input_error(bad, r"--period 0\.3: the duration 35 s is 116\.667 periods, not a whole number; plan a duration of 34\.8 s or 35\.1 s")
 
 
 # ---------------------------------------------------------------------------

@@ -15,11 +15,11 @@ from minjerk_cli.cli.common import EXIT_FAILED, handle_errors, read_trajectory_i
 @app.command("check")
 @handle_errors
 def check_command(
-    trajectory: Annotated[str, typer.Argument(help="Trajectory CSV; '-' reads stdin (e.g. from minjerk plan --out -).", show_default=False)],
-    knots: Annotated[Path, typer.Option("--knots", "-k", help="The knot table to check against.", show_default=False)],
-    max_knot_error: Annotated[Optional[float], typer.Option("--max-knot-error", help="Fail when any joint misses a knot by more than this [units].")] = None,
-    max_cost: Annotated[Optional[float], typer.Option("--max-cost", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
-    cost_kind: Annotated[str, typer.Option("--cost", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
+    trajectory: Annotated[str, typer.Argument(metavar="TRAJ", help="Trajectory CSV; '-' reads stdin (e.g. from minjerk plan --out -).", show_default=False)],
+    knots: Annotated[Path, typer.Option("--knots", "-k", metavar="KNOTS", help="The knot table to check against.", show_default=False)],
+    max_knot_error: Annotated[Optional[float], typer.Option("--max-knot-error", metavar="X", help="Fail when any joint misses a knot by more than this [units].")] = None,
+    max_cost: Annotated[Optional[float], typer.Option("--max-cost", metavar="X", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
+    cost_kind: Annotated[str, typer.Option("--cost", metavar="KIND", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
     limits: Annotated[bool, typer.Option("--limits", help="Fail on any violation of the knot file's joint limits.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No 'ok' line when everything holds.")] = False,
 ) -> None:

@@ -226,12 +226,12 @@ def read_trajectory_input(path: str):
 # ---------------------------------------------------------------------------
 # options and steps shared by the table commands (sweep, compare)
 
-ConfigOption = Annotated[Optional[Path], typer.Option("--config", "-c", help="YAML config merged over the defaults.")]
-SetOption = Annotated[Optional[list[str]], typer.Option("--set", help="Override one config key: section.key=value (repeatable).")]
-FormatOption = Annotated[str, typer.Option("--format", "-f", help="table (terminal), or csv | json | markdown alone on stdout.")]
-SamplePeriodOption = Annotated[Optional[float], typer.Option("--sample-period", help="Override h [s].")]
-DurationOption = Annotated[Optional[float], typer.Option("--duration", help="Override T [s].")]
-ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", help="Tolerance band +-X [units] on every interior knot (for the tolerance and quintic solvers).")]
+ConfigOption = Annotated[Optional[Path], typer.Option("--config", "-c", metavar="FILE", help="YAML config merged over the defaults.")]
+SetOption = Annotated[Optional[list[str]], typer.Option("--set", metavar="SECTION.KEY=VALUE", help="Override one config key: section.key=value (repeatable).")]
+FormatOption = Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="table (terminal), or csv | json | markdown alone on stdout.")]
+SamplePeriodOption = Annotated[Optional[float], typer.Option("--sample-period", metavar="SECONDS", help="Override h [s].")]
+DurationOption = Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s].")]
+ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (for the tolerance and quintic solvers).")]
 
 
 def load_table(knots: Path, sample_period: float | None, duration: float | None, tolerance: float | None):

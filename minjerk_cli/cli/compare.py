@@ -28,14 +28,14 @@ from minjerk_cli.cli.common import (
 @app.command("compare")
 @handle_errors
 def compare_command(
-    knots: Annotated[Path, typer.Argument(help="Knot table (.yaml/.yml or .csv).", show_default=False)],
+    knots: Annotated[Path, typer.Argument(metavar="KNOTS", help="Knot table (.yaml/.yml or .csv).", show_default=False)],
     trig: Annotated[bool, typer.Option("--trig", help="Include the minimum-jerk trigonometric spline (the paper's baseline).")] = False,
     quintic: Annotated[bool, typer.Option("--quintic", help="Include the quintic spline (the continuous optimum).")] = False,
-    solver: Annotated[str, typer.Option("--solver", "-s", help="The method judged against the baseline.")] = "network",
+    solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="The method judged against the baseline.")] = "network",
     config_file: ConfigOption = None,
     sets: SetOption = None,
     fmt_name: FormatOption = "table",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Also write compare.csv, compare.json and overlay PNGs here.")] = None,
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Also write compare.csv, compare.json and overlay PNGs here.")] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="With --out: write the overlay PNGs.")] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     sample_period: SamplePeriodOption = None,
@@ -50,6 +50,10 @@ def compare_command(
     from minjerk_cli.cli.common import plan_options
 
     check_format(fmt_name)
+    if not (trig or quintic):
+        from minjerk_cli.errors import InputError
+
+        raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
     config = load_config(config_file, sets or ())
     plan_options(solver, None)
     if out is not None:
@@ -68,8 +72,8 @@ def compare_command(
             from minjerk_cli.output.plots import plot_compare
 
             series = {m: {"position": p.result.samples, **p.derivatives} for m, p in result.plans.items()}
-            plot_compare(out, result.plans[result.baseline].times, series, table.times, table.values, table.joints,
-                         table.units)
+            plot_compare(out / "compare.png", result.plans[result.baseline].times, series, table.times, table.values,
+                         table.joints, table.units)
     emit_table(fmt_name, columns, rows, data, lambda: _rich_table(result, out))
     for m, p in result.plans.items():
         if p.diagnostics.converged is False:

@@ -140,22 +140,22 @@ def batch_folders(files: list[Path], base: Path) -> list[Path]:
 @app.command("plan")
 @handle_errors
 def plan_command(
-    knots: Annotated[list[Path], typer.Argument(help="Knot table(s): .yaml/.yml (see README) or .csv, or folders of them.", show_default=False)],
+    knots: Annotated[list[Path], typer.Argument(metavar="KNOTS...", help="Knot table(s): .yaml/.yml (see README) or .csv, or folders of them.", show_default=False)],
     solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="quintic (the continuous optimum, for robots), exact (the paper's discrete problem), network (the paper's method), trig, tolerance, soft.")] = "quintic",
-    config_file: Annotated[Optional[Path], typer.Option("--config", "-c", help="YAML config merged over configs/default.yaml.")] = None,
-    sets: Annotated[Optional[list[str]], typer.Option("--set", help="Override one config key: section.key=value (repeatable).")] = None,
-    out: Annotated[Optional[str], typer.Option("--out", "-o", help="Output folder (default minjerk-out/<knot file stem>/; for a batch, the parent of one folder per file); '-' writes the trajectory to stdout and everything else to stderr.")] = None,
+    config_file: Annotated[Optional[Path], typer.Option("--config", "-c", metavar="FILE", help="YAML config merged over configs/default.yaml.")] = None,
+    sets: Annotated[Optional[list[str]], typer.Option("--set", metavar="SECTION.KEY=VALUE", help="Override one config key: section.key=value (repeatable).")] = None,
+    out: Annotated[Optional[str], typer.Option("--out", "-o", metavar="PATH", help="Output folder (default minjerk-out/<knot file stem>/; for a batch, the parent of one folder per file); '-' writes the trajectory to stdout and everything else to stderr.")] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
     derivatives: Annotated[bool, typer.Option("--derivatives", help="Add velocity, acceleration and jerk columns to the CSV.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table, no progress bar.")] = False,
-    sample_period: Annotated[Optional[float], typer.Option("--sample-period", help="Override h [s] (required for CSV knot tables).")] = None,
-    duration: Annotated[Optional[float], typer.Option("--duration", help="Override T [s] for equally spaced knots.")] = None,
-    units: Annotated[Optional[str], typer.Option("--units", help="Override the unit label.")] = None,
-    tolerance: Annotated[Optional[float], typer.Option("--tolerance", help="Tolerance band +-X [units] on every interior knot (replaces the file's).")] = None,
-    output_period: Annotated[Optional[float], typer.Option("--output-period", help="Write the trajectory at this period [s] (controller rate).")] = None,
+    sample_period: Annotated[Optional[float], typer.Option("--sample-period", metavar="SECONDS", help="Override h [s] (required for CSV knot tables).")] = None,
+    duration: Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s] for equally spaced knots.")] = None,
+    units: Annotated[Optional[str], typer.Option("--units", metavar="UNITS", help="Override the unit label.")] = None,
+    tolerance: Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (replaces the file's).")] = None,
+    output_period: Annotated[Optional[float], typer.Option("--output-period", metavar="SECONDS", help="Write the trajectory at this period [s] (controller rate).")] = None,
     fit_duration: Annotated[bool, typer.Option("--fit-duration", help="Plan with the shortest duration on the grid that meets the knot file's limits.")] = False,
-    fmt_name: Annotated[str, typer.Option("--format", "-f", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
+    fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
+    jobs: Annotated[int, typer.Option("--jobs", "-j", metavar="N", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
     allow_unconverged: Annotated[bool, typer.Option("--allow-unconverged", help="Exit 0 even when an iterative method (the network) stops before converging (its outputs are written and marked either way).")] = False,
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
@@ -239,8 +239,10 @@ def _batch_table(outcomes: list[dict], solver: str, base: Path):
     from minjerk_cli.cli.common import fmt
 
     t = Table(title=escape(f"batch: {solver} solver -> {base}"), title_justify="left", box=box.SIMPLE_HEAD)
-    for head in ("file", "outcome", "samples", "total cost", "knot max", "limit violations"):
-        t.add_column(head, justify="left" if head in ("file", "outcome") else "right")
+    widest = min(48, max(len(o["file"]) for o in outcomes))
+    for head in ("file", "outcome", "samples", "cost", "knot max", "violations"):
+        t.add_column(head, justify="left" if head in ("file", "outcome") else "right",
+                     overflow="fold" if head == "file" else "ellipsis", min_width=widest if head == "file" else None)
     for o in outcomes:
         if o["ok"]:
             status = "ok" if o["converged"] is not False else "ok (not converged)"

@@ -15,10 +15,10 @@ from minjerk_cli.cli.common import console, handle_errors, metrics_table, read_t
 @app.command("report")
 @handle_errors
 def report_command(
-    trajectory: Annotated[str, typer.Argument(help="Trajectory CSV (time + one column per joint); '-' reads stdin.", show_default=False)],
-    knots: Annotated[Path, typer.Option("--knots", "-k", help="The knot table the trajectory should pass.", show_default=False)],
-    fmt_name: Annotated[str, typer.Option("--format", "-f", help="table, or json (the report alone on stdout).")] = "table",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Also write the JSON report to this file.")] = None,
+    trajectory: Annotated[str, typer.Argument(metavar="TRAJ", help="Trajectory CSV (time + one column per joint); '-' reads stdin.", show_default=False)],
+    knots: Annotated[Path, typer.Option("--knots", "-k", metavar="KNOTS", help="The knot table the trajectory should pass.", show_default=False)],
+    fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="table, or json (the report alone on stdout).")] = "table",
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Also write the JSON report to this file.")] = None,
 ) -> None:
     """Score a trajectory CSV against knots: jerk cost, knot errors, end derivatives, peaks, limits."""
     from minjerk_cli.assess import assess

@@ -15,9 +15,9 @@ from minjerk_cli.cli.common import handle_errors, read_trajectory_input
 @app.command("resample")
 @handle_errors
 def resample_command(
-    trajectory: Annotated[str, typer.Argument(help="Trajectory CSV (time + one column per joint); '-' reads stdin.", show_default=False)],
-    period: Annotated[float, typer.Option("--period", "-p", help="Output sample period [s]; must divide the duration.", show_default=False)],
-    out: Annotated[str, typer.Option("--out", "-o", help="Output CSV file; '-' (the default) writes to stdout.")] = "-",
+    trajectory: Annotated[str, typer.Argument(metavar="TRAJ", help="Trajectory CSV (time + one column per joint); '-' reads stdin.", show_default=False)],
+    period: Annotated[float, typer.Option("--period", "-p", metavar="SECONDS", help="Output sample period [s]; must divide the duration.", show_default=False)],
+    out: Annotated[str, typer.Option("--out", "-o", metavar="PATH", help="Output CSV file; '-' (the default) writes to stdout.")] = "-",
     derivatives: Annotated[bool, typer.Option("--derivatives", help="Add velocity, acceleration and jerk columns.")] = False,
 ) -> None:
     """Resample a trajectory with a C4 quintic spline through its samples (method on stderr)."""

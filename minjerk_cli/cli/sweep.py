@@ -28,18 +28,19 @@ from minjerk_cli.cli.common import (
 @app.command("sweep")
 @handle_errors
 def sweep_command(
-    knots: Annotated[Path, typer.Argument(help="Knot table (.yaml/.yml or .csv).", show_default=False)],
-    set_range: Annotated[str, typer.Option("--set-range", help="section.key=start:stop:step (stop included) or section.key=v1,v2,...", show_default=False)],
-    joint: Annotated[Optional[list[str]], typer.Option("--joint", "-j", help="Report only this joint (repeatable; default all).")] = None,
-    solver: Annotated[str, typer.Option("--solver", "-s", help="Method to plan with.")] = "network",
+    knots: Annotated[Path, typer.Argument(metavar="KNOTS", help="Knot table (.yaml/.yml or .csv).", show_default=False)],
+    set_range: Annotated[str, typer.Option("--set-range", metavar="SECTION.KEY=RANGE", help="section.key=start:stop:step (stop included) or section.key=v1,v2,...", show_default=False)],
+    joint: Annotated[Optional[list[str]], typer.Option("--joint", "-j", metavar="JOINT", help="Report only this joint (repeatable; default all).")] = None,
+    solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="Method to plan with.")] = "network",
     config_file: ConfigOption = None,
     sets: SetOption = None,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="Folder for sweep.csv, sweep.json and sweep.png (default minjerk-out/<stem>/sweep/).")] = None,
+    out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Folder for sweep.csv, sweep.json and sweep.png (default minjerk-out/<stem>/sweep/).")] = None,
     fmt_name: FormatOption = "table",
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write sweep.png.")] = True,
     sample_period: SamplePeriodOption = None,
     duration: DurationOption = None,
     tolerance: ToleranceOption = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table (the files are still written).")] = False,
 ) -> None:
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
     from minjerk_cli.config import load_config
@@ -68,7 +69,8 @@ def sweep_command(
 
         plot_sweep(outdir / "sweep.png", result.key, result.values, result.cost, result.knot_error_rms,
                    result.knot_error_max, result.joints, result.units)
-    emit_table(fmt_name, SweepResult.COLUMNS, rows, result.to_dict(), lambda: _rich_table(result, outdir))
+    if not (quiet and fmt_name == "table"):
+        emit_table(fmt_name, SweepResult.COLUMNS, rows, result.to_dict(), lambda: _rich_table(result, outdir))
     stalled = [f"{v:g}" for v, c in zip(result.values, result.converged, strict=True) if c is False]
     if stalled:
         warn(f"the {solver} solver did not converge for {result.key} = {', '.join(stalled)} "

@@ -11,6 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
+import numpy as np
+
 if TYPE_CHECKING:
     from minjerk_cli.api import Trajectory
 
@@ -67,12 +69,17 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
 
 
 def _plots(traj: Trajectory, folder) -> None:
-    from minjerk_cli.output.plots import plot_energy, plot_trajectories
+    from minjerk_cli.output.plots import plot_energy, plot_plan
 
     table = traj.knots
+    diag = traj.diagnostics
     stage = folder.path("overview.png").parent
-    plot_trajectories(stage, traj.times, traj.result.samples, table.times, table.values, table.joints, table.units,
-                      f"{table.name} ({traj.method})")
+    unconverged = None if diag.converged_columns is None else ~np.asarray(diag.converged_columns, dtype=bool)
+    mark = " - NOT CONVERGED" if diag.converged is False else ""
+    plot_plan(stage, times=traj.times, positions=traj.result.samples, derivatives=traj.derivatives,
+              knot_times=table.times, knot_values=table.values, joints=table.joints, units=table.units,
+              title=f"{table.name} ({traj.method}{mark})", limits=table.limits, violations=traj.score.violations,
+              unconverged=unconverged, knot_targets=traj.result.knot_targets)
     traces = traj.result.traces
     if "energy" in traces:
         plot_energy(folder.path("energy.png"), traces["energy_time"], traces["energy"], table.joints)

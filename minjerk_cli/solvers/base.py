@@ -112,6 +112,8 @@ class Diagnostics:
         Annealing restarts run after the first.
     distance_to_optimum : ndarray or None, shape (K,)
         Largest ``|theta - theta*|`` per column against the exact fixed point [units].
+    converged_columns : ndarray of bool or None, shape (K,)
+        Per column, for iterative methods.
     details : dict
         Further JSON-ready, method-specific figures (the report's ``solver_info``).
     """
@@ -125,6 +127,7 @@ class Diagnostics:
     steps: int | None = None
     restarts: int = 0
     distance_to_optimum: np.ndarray | None = None
+    converged_columns: np.ndarray | None = None
     details: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self, columns: tuple[str, ...]) -> dict[str, Any]:

@@ -601,7 +601,8 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
     diagnostics = Diagnostics(
         method=info.pop("propagation"), converged=converged, reason=reason,
         network_time=_clean_time(first.time), steps=int(first.steps), restarts=restarts,
-        distance_to_optimum=distance, details=info,
+        distance_to_optimum=distance, converged_columns=run_converged & within & feasible[best, np.arange(joints)],
+        details=info,
     )
     return Result(solver="network", problem=problem, samples=np.ascontiguousarray(chosen), diagnostics=diagnostics,
                   traces={"energy_time": first.trace_time, "energy": first.trace_energy})
