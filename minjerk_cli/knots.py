@@ -38,7 +38,7 @@ MAX_SAMPLES = 2**53
 
 _TOP_LEVEL_KEYS = (
     "name", "description", "units", "joints", "sample_period", "duration",
-    "times", "knots", "tolerance", "limits", "start", "end",
+    "times", "knots", "tolerance", "limits", "start", "end", "urdf", "joint_limits",
 )
 _STATE_KEYS = ("velocity", "acceleration")
 #: Derivative column suffixes the CSV writer appends to joint names.
@@ -129,6 +129,9 @@ class Knots:
     start, end : BoundaryState or mapping, optional
         ``{velocity: [...], acceleration: [...]}`` at t = 0 and t = T
         (default: at rest; a key left out is zero).
+    limit_sources : mapping, optional
+        ``{joint: {quantity: source}}``: where each limit came from (the knot
+        file, a URDF, a MoveIt ``joint_limits.yaml``), for the report.
 
     Raises
     ------
@@ -160,6 +163,7 @@ class Knots:
     limits: JointLimits | None = None
     start: BoundaryState | None = None
     end: BoundaryState | None = None
+    limit_sources: dict | None = None
 
     def __post_init__(self) -> None:
         src = str(self.source)
@@ -620,9 +624,13 @@ def parse_yaml(text: str, source: str) -> Any:
 
 
 def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
-               units_override: str | None) -> Knots:
+               units_override: str | None, described: dict) -> Knots:
+    from minjerk_cli.robot import is_joint_trajectory
+
     source = str(path)
     doc = parse_yaml(_read_text(path), source)
+    if is_joint_trajectory(doc):
+        return with_robot_limits(_load_ros(path, h_override, t_override, units_override), **described)
     if not isinstance(doc, dict):
         raise InputError(f"{source}: expected a mapping with keys joints, sample_period, duration or times, knots")
     unknown = [k for k in doc if k not in _TOP_LEVEL_KEYS]
@@ -674,11 +682,72 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     tolerance = _parse_tolerance(doc["tolerance"], len(rows), joints, source) if "tolerance" in doc else None
     limits = _parse_limits(doc["limits"], joints, source) if "limits" in doc else None
     units = units_override if units_override is not None else str(doc.get("units", "") or "")
-    return Knots(
+    table = Knots(
         name=str(doc.get("name") or path.stem), units=units, joints=joints, values=values,
         times=knot_times, sample_period=h, source=source, tolerance=tolerance, limits=limits,
         start=doc.get("start"), end=doc.get("end"),
     )
+    described = dict(described)
+    for key in ("urdf", "joint_limits"):
+        # a description given by the caller replaces the file's
+        if key in doc and described.get(key) is None:
+            if not isinstance(doc[key], str) or not doc[key].strip():
+                raise InputError.at(source, key, f"expected the path of a file (relative to the knot file), got "
+                                                 f"{_brief(doc[key])}")
+            described[key] = path.parent / doc[key]
+    return with_robot_limits(table, **described) if described else table
+
+
+def _load_ros(path: Path, h_override: float | None, t_override: float | None, units_override: str | None) -> Knots:
+    """A ``trajectory_msgs/JointTrajectory`` YAML: its points are the knots."""
+    from minjerk_cli.robot import read_joint_trajectory
+
+    source = str(path)
+    ros = read_joint_trajectory(path, units_override=units_override)
+    if h_override is None:
+        raise InputError.at(source, "sample_period", "a ROS JointTrajectory carries no controller period; give one",
+                            keyword="sample_period")
+    if t_override is not None:
+        raise InputError.at(source, "duration", "a ROS JointTrajectory has its own times; drop the duration override",
+                            keyword="duration")
+    h = _number(h_override, source, "sample_period (override)", positive=True, keyword="sample_period")
+
+    def state(velocity, acceleration):
+        if velocity is None and acceleration is None:
+            return None
+        return {"velocity": velocity, "acceleration": acceleration}
+
+    return Knots(name=path.stem, units=ros.units, joints=ros.joint_names, values=ros.positions,
+                 times=_finish_times(ros.times, None, ros.times.size, h, source), sample_period=h, source=source,
+                 start=state(ros.start_velocity, ros.start_acceleration),
+                 end=state(ros.end_velocity, ros.end_acceleration))
+
+
+def with_robot_limits(table: Knots, *, urdf: str | Path | None = None, joint_limits: str | Path | None = None,
+                      ros_scale: float | None = None) -> Knots:
+    """The table's limits completed from a URDF and/or a MoveIt ``joint_limits.yaml``.
+
+    Limits in the knot file win, field by field; then MoveIt's, then the
+    URDF's, converted to the table's units.  A joint missing from a
+    description is fine; a description naming none of the table's joints is
+    refused.
+
+    Examples
+    --------
+    >>> k = with_robot_limits(load_knots("sample_knots/puma560.yaml"), urdf="sample_knots/puma560.urdf")
+    >>> round(float(k.limits.velocity[0]), 4), k.limit_sources["j1"]["velocity"]
+    (20.0535, 'sample_knots/puma560.urdf')
+    """
+    from minjerk_cli.robot import merge_limits, read_joint_limits, read_urdf
+
+    if urdf is None and joint_limits is None:
+        return table
+    described_urdf = read_urdf(urdf) if urdf is not None else None
+    described_moveit = read_joint_limits(joint_limits) if joint_limits is not None else None
+    limits, sources = merge_limits(table.joints, table.units, table.limits, described_urdf, described_moveit,
+                                   urdf_source=str(urdf or ""), moveit_source=str(joint_limits or ""),
+                                   ros_scale=ros_scale)
+    return replace(table, limits=limits, limit_sources=sources)
 
 
 def _load_csv(path: Path, h_override: float | None, t_override: float | None,
@@ -753,14 +822,18 @@ def load_knots(
     duration: float | None = None,
     units: str | None = None,
     default_duration: float | None = None,
+    urdf: str | Path | None = None,
+    joint_limits: str | Path | None = None,
 ) -> Knots:
     """Read and validate a knot table.
 
     Parameters
     ----------
     path : str or Path
-        A ``.yaml``/``.yml`` file in the documented schema, or a ``.csv`` table
-        (header of joint names, optional ``time`` column).
+        A ``.yaml``/``.yml`` file in the documented schema, a ROS
+        ``trajectory_msgs/JointTrajectory`` as ``ros2 topic echo`` prints it
+        (its points are the knots; give ``sample_period``), or a ``.csv``
+        table (header of joint names, optional ``time`` column).
     sample_period : float, optional
         ``h`` [s]; overrides the file's value (required for CSV).
     duration : float, optional
@@ -770,6 +843,10 @@ def load_knots(
     default_duration : float, optional
         ``T`` [s] for a CSV table without a time column when ``duration`` is
         not given (``report``/``check`` take it from the trajectory).
+    urdf, joint_limits : str or Path, optional
+        A URDF and a MoveIt ``joint_limits.yaml`` to take joint limits from
+        (after the file's own ``urdf:``/``joint_limits:``; see
+        :func:`with_robot_limits`).
 
     Returns
     -------
@@ -782,10 +859,11 @@ def load_knots(
     """
     path = Path(path)
     suffix = path.suffix.lower()
+    described = {"urdf": urdf, "joint_limits": joint_limits}
     if suffix in (".yaml", ".yml"):
-        return _load_yaml(path, sample_period, duration, units)
+        return _load_yaml(path, sample_period, duration, units, described)
     if suffix == ".csv":
-        return _load_csv(path, sample_period, duration, units, default_duration)
+        return with_robot_limits(_load_csv(path, sample_period, duration, units, default_duration), **described)
     if not path.exists():
         raise InputError(f"{path}: file not found")
     raise InputError(f"{path}: unknown knot file type {suffix or '(none)'!r}; use .yaml, .yml or .csv")

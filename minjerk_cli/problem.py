@@ -58,6 +58,19 @@ def jerk_stencil(theta: np.ndarray) -> np.ndarray:
     return out
 
 
+def clean_times(times: np.ndarray) -> np.ndarray:
+    """Times [s] rounded to 12 significant digits of the largest (grid times without last-bit noise).
+
+    Examples
+    --------
+    >>> clean_times(np.arange(4) * 0.001).tolist()
+    [0.0, 0.001, 0.002, 0.003]
+    """
+    top = float(np.max(np.abs(times))) if times.size else 0.0
+    digits = 12 - (int(np.floor(np.log10(top))) + 1 if top > 0 else 0)
+    return np.round(times, max(0, digits))
+
+
 def discrete_cost(samples: np.ndarray, h: float) -> np.ndarray:
     """Eq. (20)'s jerk cost ``1/2 sum (S_i/(2h^3))^2 h`` per column [units^2/s^5].
 
@@ -160,8 +173,13 @@ class Problem:
 
     @cached_property
     def times(self) -> np.ndarray:
-        """Sample times ``k h``, shape (N+1,) [s]."""
-        return np.arange(self.n + 1) * self.h
+        """Sample times ``k h``, shape (N+1,) [s], at 12 significant digits.
+
+        ``3 * 0.001`` is 0.0030000000000000005; rounding (a multiply, a rint
+        and a divide by a power of ten) gives the double nearest 0.003, so a
+        CSV shows the times as the user wrote them.
+        """
+        return clean_times(np.arange(self.n + 1) * self.h)
 
     @property
     def interval_samples(self) -> np.ndarray:

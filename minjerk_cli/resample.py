@@ -63,7 +63,9 @@ def output_times(start: float, stop: float, period: float, option: str = "--outp
                          keyword="output_period" if option == "output_period" else None)
     if whole + 1 > MAX_OUTPUT_SAMPLES:
         raise InputError(f"{option} {period:g}: {whole + 1} output samples; at most {MAX_OUTPUT_SAMPLES}")
-    return start + period * np.arange(whole + 1)
+    from minjerk_cli.problem import clean_times
+
+    return clean_times(start + period * np.arange(whole + 1))
 
 
 #: Samples 1, 2 (and N-2, N-1) within this of the end value, relative to the value scale,

@@ -294,7 +294,8 @@ def test_batch_with_a_bad_file_in_a_process_pool(work):
 # ROS JointTrajectory YAML
 
 
-def assert_ros_matches_csv(folder: Path, derivatives: bool = False) -> dict:
+def assert_ros_matches_csv(folder: Path, derivatives: bool = False, scale: float = math.pi / 180) -> dict:
+    """The ROS YAML is the CSV in SI units: positions and derivatives times ``scale`` (deg -> rad)."""
     doc = safe_load((folder / "trajectory.ros.yaml").read_text())
     times, values, columns = read_csv(folder / "trajectory.csv")
     joints = doc["joint_names"]
@@ -302,7 +303,7 @@ def assert_ros_matches_csv(folder: Path, derivatives: bool = False) -> dict:
     points = doc["points"]
     assert len(points) == times.size
     positions = np.array([p["positions"] for p in points], dtype=float)
-    np.testing.assert_array_equal(positions, values[:, :len(joints)])  # 17 digits: exact
+    np.testing.assert_allclose(positions, values[:, :len(joints)] * scale, rtol=1e-12, atol=0)
     assert all(isinstance(v, (int, float)) for p in points for v in p["positions"])
     ns = np.array([p["time_from_start"]["sec"] * 10**9 + p["time_from_start"]["nanosec"] for p in points])
     np.testing.assert_array_equal(ns, np.rint(times * 1e9).astype(np.int64))
@@ -311,9 +312,10 @@ def assert_ros_matches_csv(folder: Path, derivatives: bool = False) -> dict:
         assert len(p["velocities"]) == len(p["accelerations"]) == len(joints) and p["effort"] == []
     if derivatives:
         j = len(joints)
-        np.testing.assert_array_equal(np.array([p["velocities"] for p in points], dtype=float), values[:, j:2 * j])
-        np.testing.assert_array_equal(np.array([p["accelerations"] for p in points], dtype=float),
-                                      values[:, 2 * j:3 * j])
+        np.testing.assert_allclose(np.array([p["velocities"] for p in points], dtype=float),
+                                   values[:, j:2 * j] * scale, rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(np.array([p["accelerations"] for p in points], dtype=float),
+                                   values[:, 2 * j:3 * j] * scale, rtol=1e-12, atol=1e-300)
     return doc
 
 
@@ -329,7 +331,7 @@ def test_ros_yaml_round_trips(extra, work):
 
 def test_ros_yaml_quotes_joint_names(work):
     knots = work / "quoted.yaml"
-    knots.write_text("joints: [\"it's\", 'a: b', 'c]']\nsample_period: 0.1\nduration: 1.0\n"
+    knots.write_text("units: rad\njoints: [\"it's\", 'a: b', 'c]']\nsample_period: 0.1\nduration: 1.0\n"
                      "knots:\n  - [0, 0, 0]\n  - [1, 2, 3]\n")
     out = work / "ros_quoted"
     plan(work, knots, out, "--solver", "exact", "--format", "ros")

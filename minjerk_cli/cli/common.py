@@ -204,23 +204,22 @@ def check_format(name: str, allowed: Sequence[str] = FORMATS) -> None:
 def read_trajectory_input(path: str):
     """Read a trajectory CSV from a file or, for ``-``, standard input.
 
-    Returns ``(times, values, columns, source)``; bad input raises InputError.
+    Returns ``(times, values, columns, source)``; bad input raises InputError
+    (a closed or empty standard input, bytes that are not UTF-8 included).
     """
     from minjerk_cli.errors import InputError
-    from minjerk_cli.output.csv import read_trajectory
+    from minjerk_cli.output.csv import read_trajectory_bytes, read_trajectory_path
 
     if path == "-":
-        import io
-
-        stream = io.TextIOWrapper(sys.stdin.buffer, encoding="utf-8-sig") if hasattr(sys.stdin, "buffer") else sys.stdin
-        return (*read_trajectory(stream, "<stdin>"), "<stdin>")
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as fh:
-            return (*read_trajectory(fh, path), path)
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder, expected a trajectory CSV") from None
+        stream = getattr(sys.stdin, "buffer", None)
+        try:
+            data = stream.read() if stream is not None else sys.stdin.read().encode("utf-8")
+        except (OSError, ValueError, AttributeError):
+            raise InputError("<stdin>: cannot read standard input (closed?); pipe a trajectory CSV into it") from None
+        if not data.strip():
+            raise InputError("<stdin>: standard input is empty; expected a trajectory CSV with a time column")
+        return (*read_trajectory_bytes(data, "<stdin>"), "<stdin>")
+    return (*read_trajectory_path(path, path), path)
 
 
 # ---------------------------------------------------------------------------

@@ -92,6 +92,9 @@ def build_report(traj: Trajectory) -> dict:
         "config": traj.config,
         "joints": joint_entries(traj.score, knots.joints),
         "limits": limits_entry(knots.limits, knots.joints),
+        "limit_sources": knots.limit_sources if knots.limit_sources else (
+            {name: {q: "knot file" for q, v in spec.items() if v is not None and v != [None, None]}
+             for name, spec in (limits_entry(knots.limits, knots.joints) or {}).items()} or None),
         "violations": [violation_entry(v) for v in traj.score.violations],
         "solver_info": diag.to_dict(p.column_names),
     }

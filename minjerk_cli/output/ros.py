@@ -3,9 +3,10 @@
 The field layout of the message (``joint_names``, then ``points`` with
 ``positions``, ``velocities``, ``accelerations``, ``effort`` and
 ``time_from_start: {sec, nanosec}``), written without depending on ROS, so
-``ros2 topic pub`` or a launch file can load it.  Angles are written as given
-(the knot file's units): ROS expects radians, so plan in radians for a
-robot, or convert.
+``ros2 topic pub`` or a launch file can load it.  ROS positions are SI
+(radians for revolute joints, metres for prismatic ones): the caller passes
+the factor from the table's units (:func:`minjerk_cli.robot.si_scale`), and
+positions, velocities and accelerations are all multiplied by it.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ def time_from_start(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def write_ros_stream(fh, times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np.ndarray],
-                     joints: tuple[str, ...], frame_id: str = "") -> None:
+                     joints: tuple[str, ...], frame_id: str = "", scale: float = 1.0) -> None:
     """Write the JointTrajectory YAML to an open text stream.
 
     Parameters
@@ -47,15 +48,19 @@ def write_ros_stream(fh, times: np.ndarray, samples: np.ndarray, derivatives: di
         Positions [units].
     derivatives : dict with ``velocity`` and ``acceleration`` arrays (K, J)
     joints : tuple of str
+    scale : float
+        Factor from the table's units to SI.
     """
     sec, nsec = time_from_start(times)
     fh.write("# trajectory_msgs/JointTrajectory, written by minjerk\n")
     fh.write(f"header:\n  stamp: {{sec: 0, nanosec: 0}}\n  frame_id: {_quoted(frame_id)}\n")
     fh.write("joint_names: [" + ", ".join(_quoted(j) for j in joints) + "]\n")
     fh.write("points:\n")
-    vel, acc = derivatives["velocity"], derivatives["acceleration"]
+    pos, vel, acc = samples, derivatives["velocity"], derivatives["acceleration"]
+    if scale != 1.0:
+        pos, vel, acc = pos * scale, vel * scale, acc * scale
     for k in range(times.size):
-        fh.write(f"  - positions: {_seq(samples[k])}\n"
+        fh.write(f"  - positions: {_seq(pos[k])}\n"
                  f"    velocities: {_seq(vel[k])}\n"
                  f"    accelerations: {_seq(acc[k])}\n"
                  f"    effort: []\n"
@@ -63,7 +68,7 @@ def write_ros_stream(fh, times: np.ndarray, samples: np.ndarray, derivatives: di
 
 
 def write_ros(path: str | Path, times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np.ndarray],
-              joints: tuple[str, ...], frame_id: str = "") -> None:
+              joints: tuple[str, ...], frame_id: str = "", scale: float = 1.0) -> None:
     """Write the JointTrajectory YAML atomically to ``path`` (see :func:`write_ros_stream`)."""
     with atomic_open(path) as fh:
-        write_ros_stream(fh, times, samples, derivatives, joints, frame_id)
+        write_ros_stream(fh, times, samples, derivatives, joints, frame_id, scale)

@@ -25,8 +25,10 @@ def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivative
     times, samples, derivs = traj.written()
     if ros:
         from minjerk_cli.output.ros import write_ros_stream
+        from minjerk_cli.robot import si_scale
 
-        write_ros_stream(fh, times, samples, derivs, traj.knots.joints)
+        scale = si_scale(traj.knots.units, ros_scale=ros_scale, source=traj.knots.source)
+        write_ros_stream(fh, times, samples, derivs, traj.knots.joints, scale=scale)
     else:
         from minjerk_cli.output.csv import write_rows
 
@@ -49,6 +51,10 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
     table = traj.knots
     times, samples, derivs = traj.written()
     check_target(outdir)
+    if ros:
+        from minjerk_cli.robot import si_scale
+
+        scale = si_scale(table.units, ros_scale=ros_scale, source=table.source)
     # serialize the report first: a non-finite figure fails before any file exists
     report_text = to_json(traj.report(), source=str(outdir / "report.json"))
     with OutputFolder(outdir) as folder:
@@ -56,7 +62,7 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
         if ros:
             from minjerk_cli.output.ros import write_ros
 
-            write_ros(folder.path("trajectory.ros.yaml"), times, samples, derivs, table.joints)
+            write_ros(folder.path("trajectory.ros.yaml"), times, samples, derivs, table.joints, scale=scale)
         if traj.fit is not None:
             from minjerk_cli.knots import knots_yaml
 
