@@ -62,7 +62,7 @@ def sample_period(times: np.ndarray, source: str) -> float:
 
 
 def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knots_path: str | Path,
-           source: str) -> Trajectory:
+           source: str, *, urdf: str | Path | None = None, joint_limits: str | Path | None = None) -> Trajectory:
     """Score a sampled trajectory against a knot file.
 
     Parameters
@@ -77,6 +77,8 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
         The knot table; its knots are placed on the CSV's grid.
     source : str
         Name of the CSV, for messages.
+    urdf, joint_limits : path, optional
+        Robot descriptions to take joint limits from (see :func:`minjerk_cli.knots.with_robot_limits`).
 
     Returns
     -------
@@ -85,7 +87,8 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
         report has the same fields and figures.
     """
     h = sample_period(times, source)
-    table = load_knots(knots_path, sample_period=h, default_duration=float(times[-1]))
+    table = load_knots(knots_path, sample_period=h, default_duration=float(times[-1]), urdf=urdf,
+                       joint_limits=joint_limits)
     if abs(table.duration - times[-1]) > 1e-9 * max(1.0, table.duration):
         raise InputError.at(source, "time", f"ends at {times[-1]:g} s but the knots of {knots_path} end at "
                                             f"{table.duration:g} s")

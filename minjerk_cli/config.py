@@ -288,7 +288,7 @@ def option_names() -> dict[str, tuple[str, str]]:
     """
     out: dict[str, tuple[str, str]] = {}
     counts: dict[str, int] = {}
-    for section, keys in SCHEMA.items():
+    for keys in SCHEMA.values():
         for key in keys:
             counts[key] = counts.get(key, 0) + 1
     for section, keys in SCHEMA.items():

@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 import typer
 
 from minjerk_cli.cli.app import app
-from minjerk_cli.cli.common import EXIT_FAILED, handle_errors, read_trajectory_input
+from minjerk_cli.cli.common import EXIT_FAILED, JointLimitsOption, UrdfOption, handle_errors, read_trajectory_input
 
 
 @app.command("check")
@@ -17,6 +17,8 @@ from minjerk_cli.cli.common import EXIT_FAILED, handle_errors, read_trajectory_i
 def check_command(
     trajectory: Annotated[str, typer.Argument(metavar="TRAJ", help="Trajectory CSV; '-' reads stdin (e.g. from minjerk plan --out -).", show_default=False)],
     knots: Annotated[Path, typer.Option("--knots", "-k", metavar="KNOTS", help="The knot table to check against.", show_default=False)],
+    urdf: UrdfOption = None,
+    joint_limits: JointLimitsOption = None,
     max_knot_error: Annotated[Optional[float], typer.Option("--max-knot-error", metavar="X", help="Fail when any joint misses a knot by more than this [units].")] = None,
     max_cost: Annotated[Optional[float], typer.Option("--max-cost", metavar="X", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
     cost_kind: Annotated[str, typer.Option("--cost", metavar="KIND", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
@@ -36,7 +38,7 @@ def check_command(
         if value is not None and not value >= 0:
             raise InputError(f"{name}: must be a number >= 0, got {value!r}")
     times, values, columns, source = read_trajectory_input(trajectory)
-    failures = check(assess(times, values, columns, knots, source), criteria)
+    failures = check(assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits), criteria)
     flags = {"max_knot_error": "--max-knot-error", "max_cost": "--max-cost"}
     for f in failures:
         bound = f" exceeds {flags[f.criterion]} {f.bound:g}" if f.bound is not None else ""

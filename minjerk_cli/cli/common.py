@@ -135,8 +135,8 @@ def metrics_table(title: str, score, joints: Sequence[str], units: str, violatio
 
     unit = units or "units"
     continuous = score.cost_continuous is not None
-    caption = (f"ctrl cost = 1/2 sum (Δ³θ/h³)² h, the jerk a controller executes through the samples; "
-               f"Eq.20 = the paper's stencil; " + ("∫ = 1/2 ∫ jerk² dt" if continuous else "zig-zag = alternating "
+    caption = ("ctrl cost = 1/2 sum (Δ³θ/h³)² h, the jerk a controller executes through the samples; "
+               "Eq.20 = the paper's stencil; " + ("∫ = 1/2 ∫ jerk² dt" if continuous else "zig-zag = alternating "
                f"component [{unit}]") + f"; costs [{unit}²/s⁵], knot max [{unit}], peaks [{unit}/s, /s², /s³]")
     table = Table(title=escape(title), title_justify="left", caption=escape(caption), caption_justify="left",
                   box=box.SIMPLE_HEAD, pad_edge=False)
@@ -230,6 +230,8 @@ SetOption = Annotated[Optional[list[str]], typer.Option("--set", metavar="SECTIO
 FormatOption = Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="table (terminal), or csv | json | markdown alone on stdout.")]
 SamplePeriodOption = Annotated[Optional[float], typer.Option("--sample-period", metavar="SECONDS", help="Override h [s].")]
 DurationOption = Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s].")]
+UrdfOption = Annotated[Optional[Path], typer.Option("--urdf", metavar="FILE", help="Take joint limits (position, velocity) from this URDF; the knot file's own limits win.")]
+JointLimitsOption = Annotated[Optional[Path], typer.Option("--joint-limits", metavar="FILE", help="Take joint limits (velocity, acceleration, jerk) from this MoveIt joint_limits.yaml; the knot file's own limits win.")]
 ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (for the tolerance and quintic solvers).")]
 
 

@@ -43,11 +43,11 @@ def compare_command(
     tolerance: ToleranceOption = None,
 ) -> None:
     """Compare a solver with the trig spline (and the quintic) per joint, as in the paper's Table 2."""
+    from minjerk_cli.cli.common import plan_options
     from minjerk_cli.compare import compare
     from minjerk_cli.config import load_config
     from minjerk_cli.output.files import write_json, write_text
     from minjerk_cli.output.tables import to_csv
-    from minjerk_cli.cli.common import plan_options
 
     check_format(fmt_name)
     if not (trig or quintic):

@@ -18,8 +18,10 @@ from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     EXIT_FAILED,
     EXIT_NUMERICAL,
-    controller_warnings,
+    JointLimitsOption,
+    UrdfOption,
     console,
+    controller_warnings,
     default_outdir,
     handle_errors,
     metrics_table,
@@ -48,6 +50,9 @@ class PlanOptions:
     fit_duration: bool = False
     ros: bool = False
     allow_unconverged: bool = False
+    urdf: Path | None = None
+    joint_limits: Path | None = None
+    ros_scale: float | None = None
 
 
 def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=None):
@@ -59,17 +64,23 @@ def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=N
     from minjerk_cli.knots import load_knots
     from minjerk_cli.output.writer import write_stream
 
-    table = load_knots(knots, sample_period=options.sample_period, duration=options.duration, units=options.units)
+    table = load_knots(knots, sample_period=options.sample_period, duration=options.duration, units=options.units,
+                       urdf=options.urdf, joint_limits=options.joint_limits)
+    if options.ros:
+        from minjerk_cli.robot import si_scale
+
+        si_scale(table.units, ros_scale=options.ros_scale, source=table.source)  # unknown units fail before planning
     if outdir is not None:
         check_outdir(outdir)
     traj = plan(table, options.solver, config=options.config, knot_tolerance=options.tolerance,
                 output_period=options.output_period, fit_duration=options.fit_duration,
                 progress=progress, knots_file=str(knots))
     if outdir is None:
-        write_stream(traj, sys.stdout, ros=options.ros, derivatives=options.derivatives)
+        write_stream(traj, sys.stdout, ros=options.ros, derivatives=options.derivatives, ros_scale=options.ros_scale)
         sys.stdout.flush()
     else:
-        traj.write(outdir, plots=options.plots, ros=options.ros, derivatives=options.derivatives)
+        traj.write(outdir, plots=options.plots, ros=options.ros, derivatives=options.derivatives,
+                   ros_scale=options.ros_scale)
     return traj
 
 
@@ -154,6 +165,9 @@ def plan_command(
     tolerance: Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (replaces the file's).")] = None,
     output_period: Annotated[Optional[float], typer.Option("--output-period", metavar="SECONDS", help="Write the trajectory at this period [s] (controller rate).")] = None,
     fit_duration: Annotated[bool, typer.Option("--fit-duration", help="Plan with the shortest duration on the grid that meets the knot file's limits.")] = False,
+    urdf: UrdfOption = None,
+    joint_limits: JointLimitsOption = None,
+    ros_scale: Annotated[Optional[float], typer.Option("--ros-scale", metavar="FACTOR", help="With --format ros: the factor from the knot file's units to SI (needed for units other than deg, rad, mm, m).")] = None,
     fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
     jobs: Annotated[int, typer.Option("--jobs", "-j", metavar="N", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
     allow_unconverged: Annotated[bool, typer.Option("--allow-unconverged", help="Exit 0 even when an iterative method (the network) stops before converging (its outputs are written and marked either way).")] = False,
@@ -170,7 +184,8 @@ def plan_command(
     options = PlanOptions(solver=solver, config=config, plots=plots, derivatives=derivatives,
                           sample_period=sample_period, duration=duration, units=units, tolerance=tolerance,
                           output_period=output_period, fit_duration=fit_duration, ros=fmt_name == "ros",
-                          allow_unconverged=allow_unconverged)
+                          allow_unconverged=allow_unconverged, urdf=urdf, joint_limits=joint_limits,
+                          ros_scale=ros_scale)
     files = expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":

@@ -9,7 +9,14 @@ from typing import Annotated, Optional
 import typer
 
 from minjerk_cli.cli.app import app
-from minjerk_cli.cli.common import console, handle_errors, metrics_table, read_trajectory_input
+from minjerk_cli.cli.common import (
+    JointLimitsOption,
+    UrdfOption,
+    console,
+    handle_errors,
+    metrics_table,
+    read_trajectory_input,
+)
 
 
 @app.command("report")
@@ -17,6 +24,8 @@ from minjerk_cli.cli.common import console, handle_errors, metrics_table, read_t
 def report_command(
     trajectory: Annotated[str, typer.Argument(metavar="TRAJ", help="Trajectory CSV (time + one column per joint); '-' reads stdin.", show_default=False)],
     knots: Annotated[Path, typer.Option("--knots", "-k", metavar="KNOTS", help="The knot table the trajectory should pass.", show_default=False)],
+    urdf: UrdfOption = None,
+    joint_limits: JointLimitsOption = None,
     fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="table, or json (the report alone on stdout).")] = "table",
     out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Also write the JSON report to this file.")] = None,
 ) -> None:
@@ -28,7 +37,7 @@ def report_command(
 
     check_format(fmt_name, ("table", "json"))
     times, values, columns, source = read_trajectory_input(trajectory)
-    traj = assess(times, values, columns, knots, source)
+    traj = assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits)
     text = to_json(traj.report(), source=str(out) if out is not None else "report")
     if out is not None:
         publish_single(out, lambda tmp: tmp.write_text(text, encoding="utf-8"),

@@ -43,10 +43,10 @@ def sweep_command(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table (the files are still written).")] = False,
 ) -> None:
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
+    from minjerk_cli.cli.common import plan_options
     from minjerk_cli.config import load_config
     from minjerk_cli.output.files import write_json, write_text
     from minjerk_cli.output.tables import to_csv
-    from minjerk_cli.cli.common import plan_options
     from minjerk_cli.sweep import SweepResult, parse_range, sweep
 
     check_format(fmt_name)
