@@ -169,13 +169,13 @@ def breakdown(args: argparse.Namespace) -> None:
     import scipy.linalg  # noqa: F401  (the solver's lazy import, charged here)
     import scipy.sparse  # noqa: F401
     import yaml
+    from minjerk_cli.plan import build_report
 
     from minjerk_cli import metrics
     from minjerk_cli.config import load_config
     from minjerk_cli.knots import load_knots
     from minjerk_cli.output.csv import write_trajectory
     from minjerk_cli.output.files import write_json
-    from minjerk_cli.plan import build_report
     from minjerk_cli.problem import Problem
     from minjerk_cli.solvers import exact
     stages = [("imports (numpy, scipy.linalg, yaml, minjerk_cli modules)", time.perf_counter() - t0)]

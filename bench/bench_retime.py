@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark :func:`minjerk_cli.retime.retime`: wall and CPU time per objective and table size.
+"""Benchmark :func:`minjerk_cli.core.retime.retime`: wall and CPU time per objective and table size.
 
 Tables (6 joints, deg; limits v = 150/300 deg/s, a = 300/600 deg/s^2,
 j = 1500/3000 deg/s^3 for joints 1-3/4-6):
@@ -51,7 +51,7 @@ def cases(seed: int):
 
 
 def child(repeats: int, seed: int) -> None:
-    from minjerk_cli.retime import retime
+    from minjerk_cli.core.retime import retime
 
     rows = []
     for name, times, values, objective, kwargs in cases(seed):

@@ -37,6 +37,7 @@ __all__ = [
     "load_knots",
     "methods",
     "plan",
+    "retime",
 ]
 
 _WHERE = {
@@ -52,10 +53,11 @@ _WHERE = {
     "Violation": "minjerk_cli.metrics",
     "Trajectory": "minjerk_cli.api",
     "plan": "minjerk_cli.api",
+    "retime": "minjerk_cli.api",
 }
 
 if TYPE_CHECKING:
-    from minjerk_cli.api import Trajectory, plan
+    from minjerk_cli.api import Trajectory, plan, retime
     from minjerk_cli.errors import InputError, MinjerkError, NumericalError
     from minjerk_cli.knots import BoundaryState, JointLimits, Knots, load_knots
     from minjerk_cli.metrics import Score, Violation

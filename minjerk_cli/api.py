@@ -26,7 +26,7 @@ from minjerk_cli.resources import WORKING_ARRAYS, available_memory
 from minjerk_cli.solvers import get_solver, methods_with
 from minjerk_cli.solvers.base import Diagnostics, Result
 
-__all__ = ["plan", "Trajectory", "FitInfo", "DEFAULT_METHOD"]
+__all__ = ["plan", "retime", "Trajectory", "FitInfo", "RetimeInfo", "DEFAULT_METHOD"]
 
 #: The method a robot should get unless it asks for another: the continuous optimum.
 DEFAULT_METHOD = "quintic"
@@ -48,6 +48,43 @@ class FitInfo:
     original_duration: float
     estimate: float
     tried: list
+
+
+@dataclass(frozen=True)
+class RetimeInfo:
+    """How the knot times were chosen (``retime=...``).
+
+    Attributes
+    ----------
+    objective : {"jerk", "time", "time-jerk"}
+    weight : float or None
+        The time weight of ``"time-jerk"``.
+    times : ndarray, shape (L,)
+        The knot times planned [s] (on the h grid).
+    duration, baseline_duration : float
+        [s]: planned, and the baseline's (the given times for ``"jerk"``, the
+        given times scaled onto the limits for ``"time"`` and ``"time-jerk"``).
+    jerk_cost, baseline_jerk_cost : float
+        The quintic's summed jerk cost 1/2 int jerk^2 dt over joints [units^2/s^5].
+    optimum_duration, optimum_jerk_cost : float
+        The optimizer's continuous result before the times were put on the
+        h grid (the difference is the cost of snapping).
+    iterations : int
+    seconds : float
+        Wall time of the optimization [s].
+    """
+
+    objective: str
+    weight: float | None
+    times: np.ndarray
+    duration: float
+    baseline_duration: float
+    jerk_cost: float
+    baseline_jerk_cost: float
+    optimum_duration: float
+    optimum_jerk_cost: float
+    iterations: int
+    seconds: float
 
 
 @dataclass(eq=False)
@@ -74,6 +111,7 @@ class Trajectory:
     output_violations : list of Violation
         Limits broken on the output grid.
     fit : FitInfo or None
+    retimed : RetimeInfo or None
     knots_file : str or None
     batch : int or None
         B for a batch of tables planned together, None for one table.
@@ -90,6 +128,7 @@ class Trajectory:
     fit: FitInfo | None = None
     knots_file: str | None = None
     batch: int | None = None
+    retimed: RetimeInfo | None = None
 
     # -- the data ---------------------------------------------------------
     @property
@@ -373,6 +412,8 @@ def plan(
     knot_tolerance: float | None = None,
     output_period: float | None = None,
     fit_duration: bool = False,
+    retime: str | None = None,
+    weight: float | None = None,
     progress: Callable[..., None] | None = None,
     knots_file: str | None = None,
     **options: Any,
@@ -398,7 +439,11 @@ def plan(
     output_period : float, optional
         Also give the trajectory on the grid ``0, p, ..., T`` [s].
     fit_duration : bool
-        Plan with the shortest duration on the h grid that meets the limits.
+        Plan with the shortest duration on the h grid that meets the limits
+        (one factor on every knot time).
+    retime : {"jerk", "time", "time-jerk"}, optional
+        Choose the knot times first (see :func:`retime`); ``weight`` is the
+        time weight of ``"time-jerk"``.
     progress : callable, optional
         Called by methods that report progress (the network) with keywords.
     knots_file : str, optional
@@ -445,9 +490,17 @@ def plan(
                          f"methods that honour start and end states: {', '.join(methods_with('boundary_states'))}",
                          keyword="method")
     batch = _batch_values(knots, values)
-    if batch is not None and (fit_duration or output_period is not None):
-        raise InputError("values: a batch is planned as given; fit_duration and output_period take one table",
-                         keyword="values")
+    if batch is not None and (fit_duration or output_period is not None or retime is not None):
+        raise InputError("values: a batch is planned as given; fit_duration, retime and output_period take one "
+                         "table", keyword="values")
+    if retime is not None and fit_duration:
+        raise InputError("retime: choosing the knot times already sets the duration; drop fit_duration",
+                         keyword="retime")
+    retimed = None
+    if retime is not None:
+        knots, retimed = _retime(knots, retime, weight, output_period)
+    elif weight is not None:
+        raise InputError(f"weight: only for retime='time-jerk', got weight = {weight!r} without it", keyword="weight")
     if output_period is not None and not fit_duration:
         _check_output_period(knots, output_period)  # a bad period fails before planning
 
@@ -458,7 +511,9 @@ def plan(
         return traj
 
     if not fit_duration:
-        return make(knots)
+        traj = make(knots)
+        traj.retimed = retimed
+        return traj
     from minjerk_cli.limits import fit_duration as fit
 
     found = fit(knots, make)
@@ -466,3 +521,120 @@ def plan(
     traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,
                        tried=found.tried)
     return traj
+
+
+# ---------------------------------------------------------------------------
+# choosing the knot times
+
+#: Stretch-and-snap rounds allowed to bring grid-snapped retimed knots back within the limits.
+_SNAP_ROUNDS = 20
+
+
+def _limit_ratio(knots: Knots, times: np.ndarray, period: float) -> float:
+    """Worst (peak / limit)^(1/p) over joints and orders on the grid ``0, period, ..., T``.
+
+    Both the quintic's derivatives and the differences of its samples (what
+    ``minjerk check`` measures on a CSV) must stay within the limits.
+    """
+    from minjerk_cli.splines.quintic import QuinticSpline
+
+    lim = knots.limits
+    spline = QuinticSpline(times, knots.values)
+    grid = np.arange(int(round(times[-1] / period)) + 1) * period
+    diff = metrics.differences(spline(grid), period)
+    worst = 0.0
+    for name, order in metrics.DERIVATIVES:
+        bound = getattr(lim, name)
+        ok = np.isfinite(bound)
+        if not ok.any():
+            continue
+        peak = np.maximum(np.abs(spline(grid, order)).max(axis=0), np.abs(diff[name]).max(axis=0))
+        worst = max(worst, float(np.max((peak[ok] / bound[ok]) ** (1.0 / order))))
+    return worst
+
+
+def retime(knots: Knots, objective: str = "jerk", weight: float | None = None, *,
+           check_period: float | None = None) -> Knots:
+    """The same knots at chosen times: least jerk at the same duration, or the shortest within the limits.
+
+    Parameters
+    ----------
+    knots : Knots
+        The knot order and values are kept; for ``"time"`` and
+        ``"time-jerk"`` its velocity, acceleration and jerk limits are used.
+    objective : {"jerk", "time", "time-jerk"}
+        ``"jerk"``: keep T, minimize the quintic's summed jerk cost over the
+        interior times.  ``"time"``: the shortest duration at which every
+        joint keeps its limits on the check grid.  ``"time-jerk"``: minimize
+        ``weight T/T0 + (1 - weight) J/J0`` within the limits, normalised by
+        the given times scaled onto the limits (T0, J0).
+    weight : float in [0, 1], optional
+        Only, and required, for ``"time-jerk"``.
+    check_period : float, optional
+        The grid the limits are met on (default the table's sample period).
+
+    Returns
+    -------
+    Knots
+        The same table at the new times, on the h grid.
+
+    Raises
+    ------
+    InputError
+        Unknown objective, a misplaced weight, missing limits, start or end states.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> k = mj.load_knots("sample_knots/puma560.yaml")
+    >>> calm = mj.retime(k, "jerk")
+    >>> calm.duration, bool(mj.plan(calm).score.cost_continuous.sum() < mj.plan(k).score.cost_continuous.sum())
+    (35.0, True)
+    """
+    return _retime(knots, objective, weight, check_period)[0]
+
+
+def _retime(knots: Knots, objective: str, weight: float | None, check_period: float | None
+            ) -> tuple[Knots, RetimeInfo]:
+    from minjerk_cli.core.quadrature import continuous_cost
+    from minjerk_cli.core.retime import check_objective, snap_to_grid
+    from minjerk_cli.core.retime import retime as optimize
+    from minjerk_cli.splines.quintic import QuinticSpline
+
+    weight = check_objective(objective, weight)
+    if not knots.at_rest:
+        raise InputError(f"{knots.source}: retime: choosing knot times is for rest-to-rest motions; this table "
+                         "has start or end states", keyword="retime")
+    h = knots.sample_period
+    period = h if check_period is None else float(check_period)
+    lim = knots.limits
+    limited = objective in ("time", "time-jerk")
+    if limited and (lim is None or not (np.isfinite(lim.velocity).any() or np.isfinite(lim.acceleration).any()
+                                        or np.isfinite(lim.jerk).any())):
+        raise InputError.at(knots.source, "limits", f"retime {objective!r} needs velocity, acceleration or jerk "
+                            "limits (in the knot file, a URDF or a joint_limits.yaml)", keyword="retime")
+    limits = {} if lim is None else {"velocity": lim.velocity, "acceleration": lim.acceleration, "jerk": lim.jerk}
+    outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=period, **limits)
+    # the grid methods and the grid checks need knots on samples: stretch the end onto the grid
+    # (only ever slower), snap the interior, and stretch again while the snapped shape breaks a limit
+    scale = 1.0
+    for _ in range(_SNAP_ROUNDS):
+        end = knots.duration if objective == "jerk" else np.ceil(outcome.duration * scale / h - 1e-9) * h
+        times = snap_to_grid(outcome.times * (end / outcome.duration), h)
+        if not limited:
+            break
+        ratio = _limit_ratio(knots, times, period)
+        if ratio <= 1.0:
+            break
+        scale *= ratio * (1.0 + 1e-9)
+    else:
+        raise NumericalError(f"{knots.source}: retime: the knot times snapped to h = {h:g} s still break a limit "
+                             f"after {_SNAP_ROUNDS} stretches; use a smaller sample period")
+    table = knots.with_times(times)
+    cost = float(continuous_cost(QuinticSpline(table.times, knots.values)).sum())
+    info = RetimeInfo(objective=objective, weight=weight, times=table.times, duration=table.duration,
+                      baseline_duration=float(outcome.baseline_duration), jerk_cost=cost,
+                      baseline_jerk_cost=float(outcome.baseline_jerk_cost), optimum_duration=float(outcome.duration),
+                      optimum_jerk_cost=float(outcome.jerk_cost), iterations=int(outcome.iterations),
+                      seconds=float(outcome.seconds))
+    return table, info

@@ -21,11 +21,11 @@ import numpy as np
 import pytest
 from conftest import PUMA, ROOT, make_problem, ref_cost, ref_kkt, ref_stencil_matrix, run_minjerk
 
+from minjerk_cli.api import plan as api_plan
 from minjerk_cli.config import load_config
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.knots import load_knots
 from minjerk_cli.metrics import discrete_cost
-from minjerk_cli.api import plan as api_plan
 from minjerk_cli.problem import Problem
 from minjerk_cli.solvers import exact
 from minjerk_cli.solvers import network as nw

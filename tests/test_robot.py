@@ -499,8 +499,8 @@ def test_report_lists_every_limit_violation(variant, work):
 
 def test_limit_peaks_scale_with_the_duration():
     """A sanity check of the scaling fit_duration relies on: doubling T halves v, quarters a."""
-    from minjerk_cli.config import defaults
     from minjerk_cli.api import plan as plan_lib
+    from minjerk_cli.config import defaults
 
     table = load_knots(LIMITS)
     a = plan_lib(table, "exact", config=defaults()).score

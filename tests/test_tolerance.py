@@ -27,13 +27,13 @@ from hypothesis import strategies as st
 
 from minjerk_cli import metrics
 from minjerk_cli.config import defaults
+from minjerk_cli.core.piecewise import PiecewiseFactor
 from minjerk_cli.core.quadrature import continuous_gram
 from minjerk_cli.errors import InputError
 from minjerk_cli.knots import load_knots
 from minjerk_cli.metrics import continuous_cost, discrete_cost
 from minjerk_cli.problem import Problem
 from minjerk_cli.solvers import get_solver
-from minjerk_cli.core.piecewise import PiecewiseFactor
 from minjerk_cli.splines.quintic import QuinticSpline
 
 SLOW = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])

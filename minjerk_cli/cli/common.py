@@ -33,6 +33,8 @@ OPTION_FOR = {
     "ros_scale": "--ros-scale",
     "out": "--out",
     "baseline": "--trig or --quintic",
+    "retime": "--retime",
+    "weight": "--weight",
 }
 
 

@@ -53,6 +53,8 @@ class PlanOptions:
     urdf: Path | None = None
     joint_limits: Path | None = None
     ros_scale: float | None = None
+    retime: str | None = None
+    weight: float | None = None
 
 
 def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=None):
@@ -74,7 +76,7 @@ def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=N
         check_outdir(outdir)
     traj = plan(table, options.solver, config=options.config, knot_tolerance=options.tolerance,
                 output_period=options.output_period, fit_duration=options.fit_duration,
-                progress=progress, knots_file=str(knots))
+                retime=options.retime, weight=options.weight, progress=progress, knots_file=str(knots))
     if outdir is None:
         write_stream(traj, sys.stdout, ros=options.ros, derivatives=options.derivatives, ros_scale=options.ros_scale)
         sys.stdout.flush()
@@ -165,6 +167,8 @@ def plan_command(
     tolerance: Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (replaces the file's).")] = None,
     output_period: Annotated[Optional[float], typer.Option("--output-period", metavar="SECONDS", help="Write the trajectory at this period [s] (controller rate).")] = None,
     fit_duration: Annotated[bool, typer.Option("--fit-duration", help="Plan with the shortest duration on the grid that meets the knot file's limits.")] = False,
+    retime: Annotated[Optional[str], typer.Option("--retime", metavar="OBJECTIVE", help="Choose the knot times first: jerk (least jerk at the same duration), time (the shortest duration within the joint limits) or time-jerk (weighted by --weight); writes knots_retimed.yaml.")] = None,
+    weight: Annotated[Optional[float], typer.Option("--weight", metavar="W", help="With --retime time-jerk: the weight of time against jerk, 0 to 1.")] = None,
     urdf: UrdfOption = None,
     joint_limits: JointLimitsOption = None,
     ros_scale: Annotated[Optional[float], typer.Option("--ros-scale", metavar="FACTOR", help="With --format ros: the factor from the knot file's units to SI (needed for units other than deg, rad, mm, m).")] = None,
@@ -185,7 +189,7 @@ def plan_command(
                           sample_period=sample_period, duration=duration, units=units, tolerance=tolerance,
                           output_period=output_period, fit_duration=fit_duration, ros=fmt_name == "ros",
                           allow_unconverged=allow_unconverged, urdf=urdf, joint_limits=joint_limits,
-                          ros_scale=ros_scale)
+                          ros_scale=ros_scale, retime=retime, weight=weight)
     files = expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":
@@ -212,6 +216,10 @@ def plan_command(
                  f"reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})")
     if traj.fit is not None:
         warn(f"--fit-duration: planned with T = {traj.fit.duration:g} s (was {traj.fit.original_duration:g} s)")
+    if traj.retimed is not None:
+        r = traj.retimed
+        warn(f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
+             f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); times {', '.join(f'{t:g}' for t in r.times)}")
     if not quiet:
         table = traj.knots
         where = "" if to_stdout else f" -> {outdir}"

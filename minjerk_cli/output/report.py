@@ -111,6 +111,15 @@ def build_report(traj: Trajectory) -> dict:
         if out is not None:
             entry = {"period": out.period, "samples": int(out.times.size), "method": out.method, **entry}
         report["output"] = entry
+    if traj.retimed is not None:
+        r = traj.retimed
+        report["retime"] = {"objective": r.objective, "weight": r.weight, "times": r.times.tolist(),
+                            "duration": r.duration, "baseline_duration": r.baseline_duration,
+                            "jerk_cost": r.jerk_cost, "baseline_jerk_cost": r.baseline_jerk_cost,
+                            "optimum_duration": r.optimum_duration, "optimum_jerk_cost": r.optimum_jerk_cost,
+                            "snap_jerk_cost_change": r.jerk_cost - r.optimum_jerk_cost,
+                            "snap_duration_change": r.duration - r.optimum_duration,
+                            "iterations": r.iterations, "seconds": r.seconds}
     if traj.fit is not None:
         report["fit_duration"] = {"duration": traj.fit.duration, "estimate": traj.fit.estimate,
                                   "original_duration": traj.fit.original_duration, "tried": traj.fit.tried}

@@ -63,11 +63,12 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
             from minjerk_cli.output.ros import write_ros
 
             write_ros(folder.path("trajectory.ros.yaml"), times, samples, derivs, table.joints, scale=scale)
-        if traj.fit is not None:
+        if traj.fit is not None or traj.retimed is not None:
             from minjerk_cli.knots import knots_yaml
 
-            # the re-timed knots, so `minjerk check trajectory.csv --knots knots_fitted.yaml` works
-            write_text(folder.path("knots_fitted.yaml"), knots_yaml(table))
+            # the re-timed knots, loadable as a knot file: `minjerk check trajectory.csv --knots knots_fitted.yaml`
+            name = "knots_fitted.yaml" if traj.fit is not None else "knots_retimed.yaml"
+            write_text(folder.path(name), knots_yaml(table))
         if plots:
             _plots(traj, folder)
         write_text(folder.path("report.json"), report_text)

@@ -29,6 +29,7 @@ from scipy.optimize import minimize
 from minjerk_cli.errors import InputError, NumericalError
 
 __all__ = [
+    "check_objective",
     "MIN_DURATION_FRACTION",
     "OBJECTIVES",
     "RetimeOutcome",
@@ -187,7 +188,7 @@ def jerk_cost_gradient(times, values) -> tuple[float, np.ndarray]:
     Examples
     --------
     >>> import numpy as np
-    >>> from minjerk_cli.retime import jerk_cost_gradient
+    >>> from minjerk_cli.core.retime import jerk_cost_gradient
     >>> cost, grad = jerk_cost_gradient([0.0, 1.0], [[0.0], [1.0]])
     >>> round(cost, 6)  # the quintic 10t^3 - 15t^4 + 6t^5: 1/2 * 720
     360.0
@@ -566,6 +567,30 @@ def _optimize_limited(t0, start, values, model, *, weight: float, cap: float | N
 # the public entry point
 
 
+def check_objective(objective: str, weight: float | None) -> float | None:
+    """The objective and its weight, checked: the weight only, and always, for ``"time-jerk"``, in [0, 1].
+
+    Examples
+    --------
+    >>> check_objective("time-jerk", 0.25)
+    0.25
+    """
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective: {objective!r} is not one of {', '.join(map(repr, OBJECTIVES))}",
+                         keyword="retime")
+    if objective == "time-jerk":
+        if weight is None:
+            raise InputError("weight: objective 'time-jerk' needs a weight in [0, 1] (1 = time only, 0 = jerk only)",
+                             keyword="weight")
+        weight = float(weight)
+        if not 0.0 <= weight <= 1.0:
+            raise InputError(f"weight: {weight!r} is outside [0, 1] (1 = time only, 0 = jerk only)", keyword="weight")
+    elif weight is not None:
+        raise InputError(f"weight: {weight!r} is only used by objective 'time-jerk', not {objective!r}; leave it out",
+                         keyword="weight")
+    return weight
+
+
 def retime(times, values, objective: str, *, weight: float | None = None, velocity=None, acceleration=None,
            jerk=None, check_period: float | None = None) -> RetimeOutcome:
     """Knot times for the minimum-jerk trajectory through the given knot values.
@@ -631,7 +656,7 @@ def retime(times, values, objective: str, *, weight: float | None = None, veloci
     Examples
     --------
     >>> import numpy as np
-    >>> from minjerk_cli.retime import retime
+    >>> from minjerk_cli.core.retime import retime
     >>> values = [[0.0], [10.0], [10.5], [30.0]]
     >>> out = retime([0, 1, 2, 3], values, "jerk")
     >>> bool(out.jerk_cost < out.baseline_jerk_cost), out.duration
@@ -641,17 +666,8 @@ def retime(times, values, objective: str, *, weight: float | None = None, veloci
     (True, True)
     """
     started = _time.perf_counter()
-    if objective not in OBJECTIVES:
-        raise InputError(f"objective: {objective!r} is not one of {', '.join(map(repr, OBJECTIVES))}")
+    weight = check_objective(objective, weight)
     times, values = _check_table(times, values)
-    if objective == "time-jerk":
-        if weight is None:
-            raise InputError("weight: objective 'time-jerk' needs a weight in [0, 1] (1 = time only, 0 = jerk only)")
-        weight = float(weight)
-        if not 0.0 <= weight <= 1.0:
-            raise InputError(f"weight: {weight!r} is outside [0, 1] (1 = time only, 0 = jerk only)")
-    elif weight is not None:
-        raise InputError(f"weight: {weight!r} is only used by objective 'time-jerk', not {objective!r}; leave it out")
     if check_period is not None:
         check_period = float(check_period)
         if not (math.isfinite(check_period) and check_period > 0.0):
@@ -798,7 +814,7 @@ def snap_to_grid(times, h: float, min_samples: int = 3) -> np.ndarray:
 
     Examples
     --------
-    >>> from minjerk_cli.retime import snap_to_grid
+    >>> from minjerk_cli.core.retime import snap_to_grid
     >>> snap_to_grid([0.0, 0.0123, 0.0139, 0.05], 0.001).tolist()
     [0.0, 0.012, 0.015, 0.05]
     >>> snap_to_grid([0.0, 0.001, 0.002, 0.05], 0.001).tolist()
