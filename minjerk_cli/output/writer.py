@@ -18,6 +18,9 @@ if TYPE_CHECKING:
 
 __all__ = ["write_plan", "write_stream"]
 
+#: Points a continuous form is drawn with when its sample grid is coarser.
+PLOT_POINTS = 2001
+
 
 def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivatives: bool = False,
                  ros_scale: float | None = None) -> None:
@@ -83,7 +86,15 @@ def _plots(traj: Trajectory, folder) -> None:
     stage = folder.path("overview.png").parent
     unconverged = None if diag.converged_columns is None else ~np.asarray(diag.converged_columns, dtype=bool)
     mark = " - NOT CONVERGED" if diag.converged is False else ""
-    plot_plan(stage, times=traj.times, positions=traj.result.samples, derivatives=traj.derivatives,
+    times, positions, derivatives = traj.times, traj.result.samples, traj.derivatives
+    rep = traj.result.continuous
+    if rep is not None and times.size < PLOT_POINTS:
+        # a continuous form is drawn as the curve it is, not as a polygon through coarse samples
+        times = np.linspace(0.0, table.duration, PLOT_POINTS)
+        positions = np.asarray(rep(times, 0))
+        derivatives = {name: np.asarray(rep(times, order)) for name, order in (("velocity", 1), ("acceleration", 2),
+                                                                                ("jerk", 3))}
+    plot_plan(stage, times=times, positions=positions, derivatives=derivatives,
               knot_times=table.times, knot_values=table.values, joints=table.joints, units=table.units,
               title=f"{table.name} ({traj.method}{mark})", limits=table.limits, violations=traj.score.violations,
               unconverged=unconverged, knot_targets=traj.result.knot_targets)
