@@ -633,6 +633,9 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
         return with_robot_limits(_load_ros(path, h_override, t_override, units_override), **described)
     if not isinstance(doc, dict):
         raise InputError(f"{source}: expected a mapping with keys joints, sample_period, duration or times, knots")
+    if isinstance(doc.get("joint_limits"), dict) and "knots" not in doc:
+        raise InputError(f"{source}: this is a MoveIt joint_limits.yaml, not a knot table; give it as the joint "
+                         "limits of a knot table (or as joint_limits: in a knot file)", keyword="joint_limits")
     unknown = [k for k in doc if k not in _TOP_LEVEL_KEYS]
     if unknown:
         raise InputError.at(source, str(unknown[0]), f"unknown field; known fields: {', '.join(_TOP_LEVEL_KEYS)}")

@@ -35,6 +35,8 @@ OPTION_FOR = {
     "baseline": "--trig or --quintic",
     "retime": "--retime",
     "weight": "--weight",
+    "joint_limits": "--joint-limits",
+    "urdf": "--urdf",
 }
 
 
