@@ -18,9 +18,12 @@ network:
   # c of Eq. (24): one positive number for every constraint, or a list of L+2 numbers in sample
   # order (theta_1, theta_2, interior knots, theta_N-2, theta_N-1)
   constraint_weight: 1.0
-  # converged when max|dtheta/dt| and max|g| are both below this (units/s, units)
+  # relative to each joint's knot span: converged when max|dtheta/dt|, max|g| and the distance
+  # max|theta - theta*| to the network's fixed point (the exact optimum) are all below this
+  # times the span
   tolerance: 1.0e-9
-  # stop at this network time even if not converged (reported as converged: false)
+  # stop at this network time even if not converged (reported as converged: false; minjerk plan
+  # then exits 3 unless --allow-unconverged)
   max_time: 100000.0
   # initial theta: trig (the paper's choice: the minimum-jerk trigonometric spline), quintic,
   # linear or zeros

@@ -215,7 +215,8 @@ class Trajectory:
         rep = self.result.continuous
         continuous = None if rep is None else _Columns(rep, cols)
         result = Result(solver=self.result.solver, problem=problem, samples=self.result.samples[:, cols],
-                        diagnostics=self.result.diagnostics, continuous=continuous,
+                        diagnostics=self.result.diagnostics.take(cols, self.result.samples.shape[1]),
+                        continuous=continuous,
                         knot_targets=None if self.result.knot_targets is None else self.result.knot_targets[:, cols])
         return Trajectory(knots=problem.knots, method=self.method, result=result, score=self.score.take(cols),
                           derivatives={k: v[:, cols] for k, v in self.derivatives.items()}, config=self.config,
@@ -317,7 +318,16 @@ def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
     """``values`` as (B, L, J), validated against the table."""
     if values is None:
         return None
-    arr = np.asarray(values, dtype=float) if not isinstance(values, np.ndarray) else values.astype(float, copy=False)
+    try:
+        arr = np.asarray(values)
+        if arr.dtype.kind not in "fiub":
+            raise TypeError
+        arr = arr.astype(float, copy=False)
+    except (TypeError, ValueError):
+        raise InputError(f"values: expected real numbers of shape (B, {knots.n_knots}, {knots.n_joints}), got "
+                         f"{type(values).__name__}" + (f" of {np.asarray(values, dtype=object).dtype}"
+                                                       if hasattr(values, "__len__") else ""),
+                         keyword="values") from None
     if arr.ndim == 2:
         arr = arr[None]
     if arr.ndim != 3 or arr.shape[1:] != knots.values.shape:
@@ -501,6 +511,14 @@ def plan(
         knots, retimed = _retime(knots, retime, weight, output_period)
     elif weight is not None:
         raise InputError(f"weight: only for retime='time-jerk', got weight = {weight!r} without it", keyword="weight")
+    if output_period is not None:
+        from minjerk_cli.knots import _number
+
+        output_period = _number(output_period, knots.source, "output_period", positive=True, keyword="output_period")
+    if weight is not None:
+        from minjerk_cli.knots import _number
+
+        weight = _number(weight, knots.source, "weight", keyword="weight")
     if output_period is not None and not fit_duration:
         _check_output_period(knots, output_period)  # a bad period fails before planning
 
@@ -528,6 +546,51 @@ def plan(
 
 #: Stretch-and-snap rounds allowed to bring grid-snapped retimed knots back within the limits.
 _SNAP_ROUNDS = 20
+
+
+def _end_step(h: float, periods: list[float]) -> float:
+    """The smallest duration step that is a whole number of every period (the h grid and an output grid)."""
+    step = h
+    for p in periods[1:]:
+        ratio = p / h
+        # a period that is a whole number of samples (0.01 at h = 0.001) or divides one (0.0005)
+        for k in range(1, 1001):
+            if abs(k * ratio - round(k * ratio)) <= 1e-9 * max(1.0, k * ratio):
+                step = max(step, round(k * ratio) * h)
+                break
+        else:
+            raise InputError(f"output_period {p:g}: no duration of a whole number of both {p:g} s and the sample "
+                             f"period {h:g} s within 1000 periods; use an output period that is a multiple of h",
+                             keyword="output_period")
+    return step
+
+
+def _snap_feasible(knots: Knots, outcome: Any, periods: list[float]) -> np.ndarray:
+    """Optimized times put on the grids, stretched until the snapped shape keeps every limit.
+
+    The end goes up to a whole number of every grid (only ever slower), the
+    interior is rounded to samples at least three apart, and while the result
+    breaks a limit (by the spline's derivatives or the differences of its
+    samples, what ``minjerk check`` measures) the end is stretched by the
+    ratio, at least one step, and snapped again.
+    """
+    from minjerk_cli.core.retime import snap_to_grid
+    from minjerk_cli.knots import MIN_KNOT_SPACING, MIN_TWO_KNOT_SAMPLES
+
+    h = knots.sample_period
+    step = _end_step(h, periods)
+    gaps = MIN_TWO_KNOT_SAMPLES if knots.n_knots == 2 else MIN_KNOT_SPACING * (knots.n_knots - 1)
+    # limits generous enough for a motion shorter than the grid allows: the shortest grid duration
+    shortest = np.ceil(gaps * h / step - 1e-9) * step
+    end = max(shortest, np.ceil(outcome.duration / step - 1e-9) * step)
+    for _ in range(_SNAP_ROUNDS):
+        times = snap_to_grid(outcome.times * (end / outcome.duration), h)
+        ratio = max(_limit_ratio(knots, times, p) for p in periods)
+        if ratio <= 1.0:
+            return times
+        end = max(end + step, np.ceil(end * ratio / step - 1e-9) * step)
+    raise NumericalError(f"{knots.source}: retime: the knot times snapped to h = {h:g} s still break a limit "
+                         f"after {_SNAP_ROUNDS} stretches; use a smaller sample period")
 
 
 def _limit_ratio(knots: Knots, times: np.ndarray, period: float) -> float:
@@ -602,11 +665,14 @@ def _retime(knots: Knots, objective: str, weight: float | None, check_period: fl
     from minjerk_cli.splines.quintic import QuinticSpline
 
     weight = check_objective(objective, weight)
+    if check_period is not None:
+        from minjerk_cli.knots import _number
+
+        check_period = _number(check_period, knots.source, "output_period", positive=True, keyword="output_period")
     if not knots.at_rest:
         raise InputError(f"{knots.source}: retime: choosing knot times is for rest-to-rest motions; this table "
                          "has start or end states", keyword="retime")
     h = knots.sample_period
-    period = h if check_period is None else float(check_period)
     lim = knots.limits
     limited = objective in ("time", "time-jerk")
     if limited and (lim is None or not (np.isfinite(lim.velocity).any() or np.isfinite(lim.acceleration).any()
@@ -614,22 +680,12 @@ def _retime(knots: Knots, objective: str, weight: float | None, check_period: fl
         raise InputError.at(knots.source, "limits", f"retime {objective!r} needs velocity, acceleration or jerk "
                             "limits (in the knot file, a URDF or a joint_limits.yaml)", keyword="retime")
     limits = {} if lim is None else {"velocity": lim.velocity, "acceleration": lim.acceleration, "jerk": lim.jerk}
-    outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=period, **limits)
-    # the grid methods and the grid checks need knots on samples: stretch the end onto the grid
-    # (only ever slower), snap the interior, and stretch again while the snapped shape breaks a limit
-    scale = 1.0
-    for _ in range(_SNAP_ROUNDS):
-        end = knots.duration if objective == "jerk" else np.ceil(outcome.duration * scale / h - 1e-9) * h
-        times = snap_to_grid(outcome.times * (end / outcome.duration), h)
-        if not limited:
-            break
-        ratio = _limit_ratio(knots, times, period)
-        if ratio <= 1.0:
-            break
-        scale *= ratio * (1.0 + 1e-9)
+    # the limits are met on the controller's grid, and on the output grid when there is one
+    outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=h, **limits)
+    if objective == "jerk":
+        times = snap_to_grid(outcome.times, h)
     else:
-        raise NumericalError(f"{knots.source}: retime: the knot times snapped to h = {h:g} s still break a limit "
-                             f"after {_SNAP_ROUNDS} stretches; use a smaller sample period")
+        times = _snap_feasible(knots, outcome, [h] if check_period is None else [h, float(check_period)])
     table = knots.with_times(times)
     cost = float(continuous_cost(QuinticSpline(table.times, knots.values)).sum())
     info = RetimeInfo(objective=objective, weight=weight, times=table.times, duration=table.duration,

@@ -72,11 +72,13 @@ SCHEMA: dict[str, dict[str, Param]] = {
             weights=True,
         ),
         "tolerance": Param(
-            1e-9, "converged when max|dtheta/dt| and max|g| are both below this (units/s, units)",
+            1e-9, "relative to each joint's knot span: converged when max|dtheta/dt|, max|g| and the distance "
+            "max|theta - theta*| to the network's fixed point (the exact optimum) are all below this times the span",
             positive=True,
         ),
         "max_time": Param(
-            1e5, "stop at this network time even if not converged (reported as converged: false)",
+            1e5, "stop at this network time even if not converged (reported as converged: false; minjerk plan "
+            "then exits 3 unless --allow-unconverged)",
             positive=True,
         ),
         "init": Param(

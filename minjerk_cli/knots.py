@@ -192,7 +192,9 @@ class Knots:
         if self.tolerance is not None:
             raw = self.tolerance.tolist() if isinstance(self.tolerance, np.ndarray) else self.tolerance
             put(self, "tolerance", _parse_tolerance(raw, n_knots, joints, src))
-        if self.limits is not None and not isinstance(self.limits, JointLimits):
+        if isinstance(self.limits, JointLimits):
+            put(self, "limits", _check_limit_arrays(self.limits, joints, src))
+        elif self.limits is not None:
             put(self, "limits", _parse_limits(self.limits, joints, src))
         for end in ("start", "end"):
             put(self, end, _parse_state(getattr(self, end), joints, src, end))
@@ -573,6 +575,34 @@ def _parse_tolerance(raw: Any, n_knots: int, joints: tuple[str, ...], source: st
     return band
 
 
+def _check_limit_arrays(lim: JointLimits, joints: tuple[str, ...], source: str) -> JointLimits:
+    """A JointLimits built by hand, checked like the ``limits:`` of a file: one value per joint, ranges, signs."""
+    n = len(joints)
+    arrays = {}
+    for key in ("position_min", "position_max", "velocity", "acceleration", "jerk"):
+        try:
+            arr = np.array(getattr(lim, key), dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError.at(source, f"limits.{key}", f"expected {n} numbers (one per joint), got "
+                                                         f"{_brief(getattr(lim, key))}") from None
+        if arr.size != n:
+            raise InputError.at(source, f"limits.{key}", f"has {arr.size} values but the table has {n} joints")
+        if np.isnan(arr).any():
+            raise InputError.at(source, f"limits.{key}", "NaN is not a limit; use inf for none")
+        arrays[key] = arr
+    bad = np.flatnonzero(arrays["position_min"] >= arrays["position_max"])
+    if bad.size:
+        j = int(bad[0])
+        raise InputError.at(source, f"limits.{joints[j]}.position", f"min must be below max, got "
+                                                                    f"[{arrays['position_min'][j]:g}, {arrays['position_max'][j]:g}]")
+    for key in ("velocity", "acceleration", "jerk"):
+        bad = np.flatnonzero(~(arrays[key] > 0))
+        if bad.size:
+            j = int(bad[0])
+            raise InputError.at(source, f"limits.{joints[j]}.{key}", f"must be positive, got {arrays[key][j]:g}")
+    return JointLimits(**arrays)
+
+
 def _parse_limits(raw: Any, joints: tuple[str, ...], source: str) -> JointLimits:
     if not isinstance(raw, dict):
         raise InputError.at(source, "limits", "expected a mapping from joint name to its limits")
@@ -887,6 +917,11 @@ def knots_yaml(table: Knots) -> str:
     }
     if table.tolerance is not None:
         doc["tolerance"] = [[float(v) for v in row] for row in table.tolerance]
+    for end in ("start", "end"):
+        state = getattr(table, end)
+        if not state.at_rest:
+            doc[end] = {"velocity": [float(v) for v in state.velocity],
+                        "acceleration": [float(v) for v in state.acceleration]}
     lim = table.limits
     if lim is not None and lim.any():
         entry: dict[str, Any] = {}

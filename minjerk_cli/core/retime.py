@@ -582,7 +582,10 @@ def check_objective(objective: str, weight: float | None) -> float | None:
         if weight is None:
             raise InputError("weight: objective 'time-jerk' needs a weight in [0, 1] (1 = time only, 0 = jerk only)",
                              keyword="weight")
-        weight = float(weight)
+        try:
+            weight = float(weight)
+        except (TypeError, ValueError):
+            raise InputError(f"weight: expected a number in [0, 1], got {weight!r}", keyword="weight") from None
         if not 0.0 <= weight <= 1.0:
             raise InputError(f"weight: {weight!r} is outside [0, 1] (1 = time only, 0 = jerk only)", keyword="weight")
     elif weight is not None:

@@ -130,6 +130,30 @@ class Diagnostics:
     converged_columns: np.ndarray | None = None
     details: dict[str, Any] = field(default_factory=dict)
 
+    def take(self, columns: np.ndarray, total: int) -> Diagnostics:
+        """The diagnostics of some columns (one table of a batch of ``total`` columns), renumbered from 0."""
+        from dataclasses import replace
+
+        cols = np.asarray(columns)
+        first, chosen = int(cols[0]), set(cols.tolist())
+
+        def pick(value: Any) -> Any:
+            if isinstance(value, list) and len(value) == total:
+                return [value[c] for c in cols]
+            if isinstance(value, dict):
+                return {k: pick(v) for k, v in value.items()}
+            return value
+
+        conv_cols = None if self.converged_columns is None else np.asarray(self.converged_columns)[cols]
+        return replace(
+            self,
+            converged=self.converged if conv_cols is None else bool(conv_cols.all()),
+            knots_on_bound=[replace(b, column=b.column - first) for b in self.knots_on_bound if b.column in chosen],
+            distance_to_optimum=None if self.distance_to_optimum is None else self.distance_to_optimum[cols],
+            converged_columns=conv_cols,
+            details=pick(dict(self.details)),
+        )
+
     def to_dict(self, columns: tuple[str, ...]) -> dict[str, Any]:
         """JSON-ready form (the report's ``solver_info``); ``columns`` names the columns."""
         out: dict[str, Any] = {"method": self.method}

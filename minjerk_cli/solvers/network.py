@@ -313,7 +313,8 @@ def _check(net: Network, y: np.ndarray, forcing: np.ndarray, target: Target):
     dtheta, g = net.residuals(y, forcing)
     worst = np.maximum(np.max(np.abs(dtheta), axis=0), np.max(np.abs(g), axis=0))
     worst = np.maximum(worst, np.max(np.abs(y[:net.n_theta] - target.theta), axis=0))
-    ratio = worst / target.tol
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        ratio = worst / target.tol
     return ratio < 1.0, net.energy(dtheta, g), ratio
 
 
@@ -327,11 +328,22 @@ def _fixed_point(problem: Problem) -> np.ndarray:
     return samples
 
 
+#: The relative tolerance is never tighter than this many rounding units of a column's magnitude:
+#: below it the state cannot get closer to the fixed point, however long the run.
+ROUNDING_FLOOR = 1e4
+
+
 def column_scale(values: np.ndarray) -> np.ndarray:
     """The knot span of every column [units]: what the relative tolerance is relative to."""
     span = values.max(axis=0) - values.min(axis=0)
-    fallback = np.maximum(np.abs(values).max(axis=0), np.finfo(float).tiny)
+    fallback = np.maximum(np.abs(values).max(axis=0), 1.0)
     return np.where(span > 0, span, fallback)
+
+
+def column_tolerance(values: np.ndarray, tolerance: float) -> np.ndarray:
+    """``tolerance`` times each column's span, floored at what rounding of its magnitude allows [units]."""
+    floor = ROUNDING_FLOOR * np.finfo(float).eps * np.abs(values).max(axis=0)
+    return np.maximum(tolerance * column_scale(values), floor)
 
 
 def _rk4_engine(net: Network, params: dict):
@@ -508,7 +520,7 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
 
     optimum = _fixed_point(problem)
     scale = column_scale(problem.values)
-    target = Target(params["tolerance"] * scale, optimum[1:-1])
+    target = Target(column_tolerance(problem.values, params["tolerance"]), optimum[1:-1])
     theta0, init_used = initial_theta(problem, params["init"])
     y0 = np.concatenate([theta0, np.full((net.n_lambda, joints), params["lambda_initial"])], axis=0)
     restarts = int(anneal["restarts"]) if anneal["enabled"] else 0
@@ -575,7 +587,7 @@ def solve(problem: Problem, config: dict, *, progress: Callable | None = None) -
         "init": init_used,
         "lambda_initial": params["lambda_initial"],
         "tolerance": params["tolerance"],
-        "tolerance_units": (params["tolerance"] * scale).tolist(),
+        "tolerance_units": target.tol.tolist(),
         "distance_to_optimum_relative": (distance / scale).tolist(),
         "converged_time": [None if math.isnan(x) else _clean_time(x) for x in first.converged_time],
         "final_residuals": {
