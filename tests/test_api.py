@@ -295,3 +295,43 @@ def test_cli_package_has_no_import_cycle():
             continue
         assert "minjerk_cli.cli.app" in imports_of(path) or path.stem == "common", path
         assert not any(m == "minjerk_cli.cli" or m.startswith("minjerk_cli.cli.__init__") for m in imports_of(path))
+
+
+def test_a_batch_member_has_its_own_diagnostics():
+    k = mj.load_knots(PUMA).with_tolerance(3.0)
+    values = k.values[None] + np.random.default_rng(1).normal(0.0, 30.0, (3, k.n_knots, k.n_joints))
+    batch = mj.plan(k, method="tolerance", values=values)
+    single = mj.plan(mj.Knots(times=k.times, values=values[1], sample_period=k.sample_period, joints=k.joints,
+                              tolerance=k.tolerance), method="tolerance")
+    assert batch[1].report()["solver_info"]["knots_on_bound"] == single.report()["solver_info"]["knots_on_bound"]
+    net = mj.plan(mj.load_knots(PUMA), method="network", values=values, restarts=0)
+    assert len(net[2].diagnostics.distance_to_optimum) == 6
+    assert len(net[2].report()["solver_info"]["tolerance_units"]) == 6
+
+
+def test_joint_limits_built_by_hand_are_checked():
+    from minjerk_cli.knots import JointLimits
+
+    inf = np.inf
+    with pytest.raises(mj.InputError, match=r"limits\.velocity: has 1 values but the table has 2 joints"):
+        mj.Knots(**GOOD, limits=JointLimits([-inf] * 2, [inf] * 2, [1.0], [inf] * 2, [inf] * 2))
+    with pytest.raises(mj.InputError, match=r"limits\.elbow\.jerk: must be positive, got -1"):
+        mj.Knots(**GOOD, limits=JointLimits([-inf] * 2, [inf] * 2, [inf] * 2, [inf] * 2, [inf, -1.0]))
+
+
+def test_knots_yaml_keeps_boundary_states(tmp_path):
+    from minjerk_cli.knots import knots_yaml
+
+    k = mj.Knots(**GOOD, start={"velocity": [5.0, 0.0]})
+    path = tmp_path / "k.yaml"
+    path.write_text(knots_yaml(k))
+    again = mj.load_knots(path)
+    assert again.start.velocity.tolist() == [5.0, 0.0] and again.end.at_rest
+
+
+def test_network_tolerance_is_floored_at_rounding():
+    """A tiny move on a large offset: the relative tolerance cannot ask for less than rounding allows."""
+    k = mj.Knots(times=[0, 1, 2], values=[[90.0], [90.0 + 1e-4], [90.0]], sample_period=0.1)
+    assert mj.plan(k, method="network").diagnostics.converged is True
+    z = mj.Knots(times=[0, 1, 2], values=[[0.0], [0.0], [0.0]], sample_period=0.1)
+    assert mj.plan(z, method="network").diagnostics.converged is True

@@ -124,3 +124,25 @@ def test_grid_methods_plan_the_snapped_times_and_report_the_cost_of_snapping(tmp
     np.testing.assert_allclose(index, np.rint(index), atol=1e-9)
     assert r["snap_jerk_cost_change"] == pytest.approx(r["jerk_cost"] - r["optimum_jerk_cost"])
     assert report["knot_times"] == r["times"]
+
+
+def test_retime_time_with_an_output_period_meets_both_grids():
+    table = mj.load_knots(LIMITED)
+    traj = mj.plan(table, retime="time", output_period=0.01)
+    assert traj.violations == [] and traj.output_violations == []
+    count = traj.knots.duration / 0.01
+    assert abs(count - round(count)) < 1e-9
+
+
+def test_retime_time_on_a_coarse_grid_stretches_until_feasible():
+    """The snapped shape may break a limit by a little: the end is stretched at least a step each round."""
+    table = mj.load_knots(LIMITED, sample_period=0.2)
+    traj = mj.plan(table, retime="time")
+    assert traj.violations == []
+    assert traj.knots.duration < mj.plan(table, fit_duration=True).knots.duration
+
+
+def test_retime_time_with_generous_limits_gives_the_shortest_grid_motion():
+    table = mj.Knots(times=[0, 1, 2, 3], values=[[0.0], [1.0], [2.0], [3.0]], sample_period=0.01,
+                     limits={"j1": {"velocity": 1e4, "acceleration": 1e6, "jerk": 1e8}})
+    assert mj.retime(table, "time").times.tolist() == [0.0, 0.03, 0.06, 0.09]
