@@ -166,19 +166,15 @@ def breakdown(args: argparse.Namespace) -> None:
     """Stages of one ``minjerk plan --solver exact`` (what the CLI does, timed in-process)."""
     t0 = time.perf_counter()
     import numpy as np  # noqa: F401
-    import scipy.linalg  # noqa: F401  (the solver's lazy import, charged here)
-    import scipy.sparse  # noqa: F401
-    import yaml
-    from minjerk_cli.plan import build_report
 
     from minjerk_cli import metrics
+    from minjerk_cli.api import plan
     from minjerk_cli.config import load_config
     from minjerk_cli.knots import load_knots
     from minjerk_cli.output.csv import write_trajectory
-    from minjerk_cli.output.files import write_json
     from minjerk_cli.problem import Problem
     from minjerk_cli.solvers import exact
-    stages = [("imports (numpy, scipy.linalg, yaml, minjerk_cli modules)", time.perf_counter() - t0)]
+    stages = [("imports (numpy, minjerk_cli modules)", time.perf_counter() - t0)]
     path = Path(args.breakdown)
     out = Path(args.out)
 
@@ -188,25 +184,19 @@ def breakdown(args: argparse.Namespace) -> None:
         stages.append((name, time.perf_counter() - t))
         return value
 
-    knots = stage("load_knots (yaml.safe_load, pure-Python parser)", lambda: load_knots(path))
-    text = path.read_text(encoding="utf-8")
-    stage("for comparison: yaml.load(..., Loader=yaml.CSafeLoader) of the same file",
-          lambda: yaml.load(text, Loader=yaml.CSafeLoader))
+    knots = stage("load_knots", lambda: load_knots(path))
     config = load_config()
+    result = stage("Problem.from_knots + exact.solve (first call: loads LAPACK)",
+                   lambda: exact.solve(Problem.from_knots(knots), config))
     result = stage("Problem.from_knots + exact.solve", lambda: exact.solve(Problem.from_knots(knots), config))
-    problem = result.problem
     derivs = stage("metrics.differences (velocity, acceleration, jerk)",
-                   lambda: metrics.differences(result.samples, problem.h))
-    score = stage("metrics.score", lambda: metrics.score(result, derivs))
-    report = stage("build_report (incl. limit checks)",
-                   lambda: build_report(result, score, config, str(path), derivs))
+                   lambda: metrics.differences(result.samples, result.problem.h))
+    stage("metrics.score", lambda: metrics.score(result, derivs))
+    traj = stage("for comparison: mj.plan(knots, 'exact') (solve, differences, score)", lambda: plan(knots, "exact"))
+    stage("traj.report()", traj.report)
     stage("write_trajectory (trajectory.csv)",
-          lambda: write_trajectory(out / "trajectory.csv", problem.times, result.samples, knots.joints))
-    stage("write_json (report.json)", lambda: write_json(out / "report.json", report))
+          lambda: write_trajectory(out / "trajectory.csv", traj.times, traj.result.samples, knots.joints))
     print(table(["stage", "wall"], [[name, fmt_s(t)] for name, t in stages]))
-    print()
-    total = sum(t for name, t in stages if not name.startswith("for comparison"))
-    print(f"sum of the stages the CLI runs: {fmt_s(total)} (interpreter start and typer/rich imports not included)")
 
 
 # ---------------------------------------------------------------------------
@@ -342,10 +332,10 @@ def main() -> None:
     print(table(headers, rows))
     print()
     print("solve = Problem.from_knots + solvers.exact.solve, after one untimed warm-up call (the first "
-          "call, shown apart, also imports scipy.linalg); solve peak (tracemalloc) = peak traced allocation "
+          "call, shown apart, also loads LAPACK); solve peak (tracemalloc) = peak traced allocation "
           "of one solve; solve child peak RSS = peak RSS of the child up to the end of the solves (base = after "
           "imports and loading the knots); savetxt = numpy.savetxt of the (N+1, 1+J) array with '%.12g' time "
-          "and '%.17g' values; tool CSV writer = output.csv.write_trajectory in-process, once; plan = the "
+          "and '%.17g' values; tool CSV writer = output.csv.write_trajectory in-process, once (shortest round-trip digits, polars); plan = the "
           "whole CLI as a subprocess (interpreter start, imports, YAML, solve, metrics, report.json, CSV); "
           "plan peak RSS = ru_maxrss of that child (wait4).")
     print()
@@ -410,9 +400,6 @@ def targets(raw: dict) -> str:
     h = median(raw["help"]["wall"])
     lines.append(f"- `minjerk --help` under {TARGET_HELP} s: {fmt_s(h)} -> "
                  f"{'met' if h < TARGET_HELP else 'NOT met'} ({h / TARGET_HELP:.2f} of the budget)")
-    for e in raw["sizes"]:
-        if e.get("tool_writer_equals_savetxt") is False:
-            lines.append(f"- note: at N = {e['n']} the tool's CSV differs from savetxt's byte for byte")
     return "\n".join(lines)
 
 

@@ -105,7 +105,7 @@ def part_a(args) -> tuple[str, dict]:
     out = [
         table(["call", "runs", "median", "min", "first call (imports)"], rows1),
         "",
-        f"Network: {info['neurons']['total']} neurons, propagation: {info['propagation']}; converged = "
+        f"Network: {info['neurons']['total']} neurons, propagation: {info.get('propagation', info.get('method'))}; converged = "
         f"{info['converged']}; first run: network time {info['network_time']:g} ({info['steps']:,} RK4 steps of "
         f"{info['step']:g}); then {restarts} annealing restarts as one batch of {restarts * knots.n_joints} columns"
         + (f" (network time {info['restarts'][-1]['network_time']:g})" if restarts else "")
@@ -117,7 +117,7 @@ def part_a(args) -> tuple[str, dict]:
         f"{'met' if ratio <= TARGET_CLI_RATIO else 'NOT met'}).",
     ]
     raw = {"solve": walls, "solve_first": first_wall, "exact_solve": ex_walls, "cli": cli, "ratio": ratio,
-           "info": {k: info[k] for k in ("converged", "network_time", "steps", "propagation", "neurons")},
+           "info": {k: info.get(k) for k in ("converged", "network_time", "steps", "method", "neurons")},
            "max_diff_vs_exact": diff}
     return "\n".join(out), raw
 
@@ -254,7 +254,7 @@ def child_m(args) -> None:
     ref = exact.solve(problem, config).samples
     out.update({
         "neurons": info["neurons"]["total"],
-        "propagation": info["propagation"],
+        "propagation": info.get("propagation", info.get("method")),
         "converged": info["converged"],
         "network_time": info["network_time"],
         "converged_time_max": max(ct) if len(ct) == len(info["converged_time"]) else None,

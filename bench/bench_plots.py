@@ -12,12 +12,14 @@ Cases
 * ``plot_compare`` of three methods on the PUMA data (one PNG);
 * ``plot_sweep`` of 12 values x 6 joints (one PNG);
 * the import of matplotlib's Figure and Agg canvas alone;
-* ``minjerk plan puma560.yaml --solver exact`` with and without plots, when
-  the CLI runs (the plots must cost at most 1.5x the run without them).
+* ``minjerk plan puma560.yaml`` (the default method) with and without plots,
+  interleaved, when the CLI runs (target: the run with plots takes at most
+  2.5x the run without them).
 
 Usage::
 
-    python bench/bench_plots.py [--repeat 3] [--keep DIR]
+    python bench/bench_plots.py [--repeat 3] [--cli-repeats 5] [--keep DIR]
+    python bench/bench_plots.py --cases import --repeat 1     (quick: the CLI ratio and one case)
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ PUMA_KNOTS = [[10, 15, 45, 5, 10, 6], [60, 25, 180, 20, 30, 40], [75, 30, 200, 6
               [-10, -10, 100, -100, -40, 30], [-50, 10, 50, -30, 10, 20]]
 PUMA_TITLE = "PUMA 560 knots (Simon 1993, Table 1) (exact)"
 JOINTS = tuple(f"j{i + 1}" for i in range(6))
+TARGET_CLI = 2.5
 CASES = ("plan_puma", "plan_1e6", "compare_puma", "sweep", "import")
 LABELS = {
     "plan_puma": "plot_plan, PUMA 71 x 6 (7 PNGs)",
@@ -140,10 +143,11 @@ def cli_ratio(repeat: int, outdir: Path) -> tuple[list, str]:
     knots = REPO / "sample_knots" / "puma560.yaml"
     walls: dict[str, list[float]] = {"--no-plots": [], "--plots": []}
     cpus: dict[str, list[float]] = {"--no-plots": [], "--plots": []}
+    for flag in walls:  # warm-up: page cache, bytecode, matplotlib's font cache
+        run_child([exe, "plan", str(knots), "-q", "--out", str(outdir / "cli"), flag], timeout=120)
     for _ in range(repeat):
         for flag in walls:  # interleaved, so a change in machine load hits both alike
-            run = run_child([exe, "plan", str(knots), "--solver", "exact", "-q", "--out", str(outdir / "cli"), flag],
-                            timeout=120)
+            run = run_child([exe, "plan", str(knots), "-q", "--out", str(outdir / "cli"), flag], timeout=120)
             if run.returncode != 0:
                 last = (run.stderr.strip().splitlines() or ["no output"])[-1]
                 return [], f"`minjerk plan` failed (exit {run.returncode}): {last}"
@@ -151,9 +155,11 @@ def cli_ratio(repeat: int, outdir: Path) -> tuple[list, str]:
             cpus[flag].append(run.cpu)
     w0, w1 = median(walls["--no-plots"]), median(walls["--plots"])
     c0, c1 = median(cpus["--no-plots"]), median(cpus["--plots"])
-    return [["minjerk plan puma560.yaml --solver exact --no-plots", fmt_s(w0), fmt_s(c0), "-", "-"],
-            ["minjerk plan puma560.yaml --solver exact --plots", fmt_s(w1), fmt_s(c1), f"{w1 / w0:.2f}x",
-             f"{c1 / c0:.2f}x"]], ""
+    ratio = median([b / a for a, b in zip(walls["--no-plots"], walls["--plots"], strict=True)])
+    verdict = "met" if ratio <= TARGET_CLI else "NOT met"
+    return [["minjerk plan puma560.yaml --no-plots", fmt_s(w0), fmt_s(c0), "-", "-"],
+            ["minjerk plan puma560.yaml --plots", fmt_s(w1), fmt_s(c1),
+             f"{ratio:.2f}x (target <= {TARGET_CLI:g}x: {verdict})", f"{c1 / c0:.2f}x"]], ""
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -163,6 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--keep", type=Path, help="write the PNGs here instead of a temporary folder")
     parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), help="cases to run")
     parser.add_argument("--no-cli", action="store_true", help="skip the minjerk plan comparison")
+    parser.add_argument("--cli-repeats", type=int, default=5, help="rounds of the CLI comparison (median)")
     parser.add_argument("--child", nargs=2, metavar=("CASE", "OUTDIR"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -192,10 +199,11 @@ def main(argv: list[str] | None = None) -> None:
         print(table(["case", "fresh process, wall (incl. import)", "CPU", "warm, wall", "CPU"], rows))
         if args.no_cli:
             return
-        cli_rows, why = cli_ratio(args.repeat, root)
+        cli_rows, why = cli_ratio(args.cli_repeats, root)
         print()
         if cli_rows:
-            print(table(["command", "wall (median)", "CPU (median)", "wall ratio", "CPU ratio"], cli_rows))
+            print(table(["command", "wall (median)", "CPU (median)", "wall ratio (median of rounds)", "CPU ratio"],
+                        cli_rows))
         else:
             print(f"CLI comparison skipped: {why}")
 

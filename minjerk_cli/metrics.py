@@ -49,16 +49,296 @@ DERIVATIVES = (("velocity", 1), ("acceleration", 2), ("jerk", 3))
 SCALING = {"velocity": 1, "acceleration": 2, "jerk": 3}
 
 
+#: Elements (rows x columns) of one tile of the scoring sweep.  Every figure
+#: is computed tile by tile, so the intermediate arrays (differences,
+#: stencils, squares) stay in the L2 cache instead of being fresh (N+1, K)
+#: arrays whose first-touch page faults cost more than the arithmetic.
+TILE_ELEMENTS = 1 << 15
+#: Width of the lanes a tile is reduced over: numpy reduces axis 0 of an
+#: (N, 6) array about twenty times slower than of an (N/170, 1020) view of it.
+LANE_WIDTH = 1024
+
+_IDENTITY = {np.maximum: -np.inf, np.minimum: np.inf, np.add: 0.0}
+#: Figures reduced per tile besides the derivatives' extrema, and how.
+_FIGURES = {"pos_hi": np.maximum, "pos_lo": np.minimum, "d3_sum": np.add, "d3_max": np.maximum,
+            "s_sum": np.add, "d6_hi": np.maximum, "d6_lo": np.minimum}
+_POS_HI, _POS_LO, _D3_SUM, _D3_MAX, _S_SUM, _D6_HI, _D6_LO = range(len(_FIGURES))
+
+
+def _lanes(ufunc, x: np.ndarray, row: np.ndarray, group: int) -> None:
+    """Reduce the rows of ``x`` ((r, k) or (3, r, k)) into ``row``: ``group`` lanes of k, any row to any lane."""
+    rows, k = x.shape[-2:]
+    lead = x.shape[:-2]
+    main = rows - rows % group
+    if group == 1 or main == rows > 0:
+        ufunc.reduce(x.reshape(lead + (-1, group * k)) if group > 1 else x, axis=-2, out=row)
+        return
+    row[...] = _IDENTITY[ufunc]
+    if main:
+        ufunc.reduce(x[..., :main, :].reshape(lead + (-1, group * k)), axis=-2, out=row)
+    if main < rows:
+        ufunc(row[..., :k], ufunc.reduce(x[..., main:, :], axis=-2), out=row[..., :k])
+
+
+def _ceil_div(a: int, b: int) -> int:
+    return -(-a // b)
+
+
+class _Layout:
+    """The work views of one tile shape, built once for every tile of that shape.
+
+    ``work`` holds three (rows + 5, cols) tiles: the derivatives (reduced
+    together as one stacked array), then the cascade of first differences
+    that gives the third and the sixth differences.  Index arguments are
+    relative to the tile: ``s_lo, s_cnt`` the stencils S_i, ``lo3, cnt3`` the
+    third differences, ``lo6, cnt6`` the sixth differences it contributes.
+    """
+
+    def __init__(self, work: np.ndarray, group: int, r: int, kc: int, s_lo: int, s_cnt: int, lo3: int,
+                 cnt3: int, lo6: int, cnt6: int):
+        self.group = group
+        w0, w1, w2 = work[0, :, :kc], work[1, :, :kc], work[2, :, :kc]
+        self.v, self.a, self.j = w0[:r], w1[:r], w2[:r]
+        self.vaj = work[:, :r, :kc]
+        self.s_in, self.s_sq = self.j[s_lo:s_lo + s_cnt], w0[:s_cnt]
+        self.e1, self.e2, self.d3 = w1[:r + 5], w2[:r + 4], w0[:r + 3]
+        self.s_a, self.s_b = self.d3[s_lo + 1:s_lo + 1 + s_cnt], self.d3[s_lo + 2:s_lo + 2 + s_cnt]
+        self.s_sq_given = w2[:s_cnt]
+        self.d3_part, self.sq = self.d3[lo3:lo3 + cnt3], w1[:cnt3]
+        self.f0, self.f1, self.f2, self.d6 = self.d3[lo6:lo6 + cnt6 + 3], w1[:cnt6 + 2], w2[:cnt6 + 1], w1[:cnt6]
+        self.lanes = {name: self._lane_view(getattr(self, name)) for name in ("vaj", "s_sq", "s_sq_given", "sq", "d6")}
+
+    def _lane_view(self, x: np.ndarray) -> np.ndarray | None:
+        """``x`` with ``group`` rows per lane row, or None when its rows do not split evenly."""
+        rows = x.shape[-2]
+        if self.group == 1:
+            return x
+        if rows and rows % self.group == 0:
+            view = x.reshape(x.shape[:-2] + (-1, self.group * x.shape[-1]))
+            if np.shares_memory(view, x):  # a copy would go stale: the tiles are written in place
+                return view
+        return None
+
+    def reduce(self, ufunc, name: str, row: np.ndarray) -> None:
+        """:func:`_lanes` of the view ``name`` into ``row``."""
+        view = self.lanes[name]
+        if view is None:
+            _lanes(ufunc, getattr(self, name), row, self.group)
+        else:
+            ufunc.reduce(view, axis=-2, out=row)
+
+
+class _Scan:
+    """One tiled sweep over the samples: the Eq. (19) differences, or every sampled figure of the score.
+
+    Parameters
+    ----------
+    samples : ndarray, shape (N+1, K)
+    h : float
+    rest : bool
+        Whether the third and sixth differences use the rest extension.
+    derivatives : dict, optional
+        Derivatives to take the extrema of.  Without them the differences
+        are computed tile by tile and dropped (:meth:`peaks` recomputes the
+        one tile it needs).
+    figures : bool
+        Reduce the figures into tables of per-tile, per-lane partial
+        results.  When False, write the differences to (N+1, K) arrays
+        (``derivatives``) and nothing else.
+    """
+
+    def __init__(self, samples: np.ndarray, h: float, *, rest: bool = True,
+                 derivatives: dict[str, np.ndarray] | None = None, figures: bool = True):
+        n1, k = samples.shape
+        n = n1 - 1
+        self.samples, self.h, self.k = samples, h, k
+        dtype = samples.dtype if samples.dtype.kind == "f" else np.float64
+        names = tuple(name for name, _ in DERIVATIVES)
+        keep = not figures
+        local = derivatives is None and figures
+        if keep:
+            derivatives = {name: np.empty((n1, k), dtype) for name in names}
+        self.derivatives = derivatives
+        c1, c2, c3 = 1.0 / (2.0 * h), 1.0 / h**2, 1.0 / (2.0 * h**3)
+        # extrema of differences computed here are taken before the positive scale
+        # factors, which changes no comparison: fl(c max x) == max fl(c x)
+        self.scale = dict(zip(names, (c1, c2, c3) if local else (1.0, 1.0, 1.0), strict=True))
+        # all columns in a tile when they are few (lanes across rows), else blocks of columns
+        if k * 64 <= TILE_ELEMENTS:
+            cols, group = k, max(1, LANE_WIDTH // k)
+            rows = max(group, TILE_ELEMENTS // k // group * group)
+            # balanced, so the last tile is no sliver
+            rows = _ceil_div(_ceil_div(n1, _ceil_div(n1, rows)), group) * group
+        else:
+            group = 1
+            rows = _ceil_div(n1, _ceil_div(n1, min(n1, 256)))
+            cols = max(1, TILE_ELEMENTS // rows)
+        self.rows = rows
+        tiles = _ceil_div(n1, rows)
+        width = group * k if cols == k else k
+        self.extreme = np.empty((tiles, 2, 3, width)) if figures else None  # [tile, max|min, derivative]
+        self.figures = np.empty((tiles, len(_FIGURES), width)) if figures else None
+        self.count_d3 = self.count_d6 = 0
+        layouts: dict[tuple, _Layout] = {}
+        # three work tiles: the derivatives (reduced together), then third and sixth differences
+        work = np.empty((3, rows + 5, cols), dtype)
+        # valid global indices: third differences j (Delta^3 theta_{j-3}), sixth m, stencils i
+        d3_range = (0, n + 4) if rest else (3, n + 1)
+        d6_range = (0, n + 1) if rest else (3, n - 2)
+        sub, add, mul, big, small = np.subtract, np.add, np.multiply, np.maximum, np.minimum
+        for c0 in range(0, k, cols):
+            cs = slice(c0, min(k, c0 + cols))
+            kc = cs.stop - c0
+            ls = slice(None) if cols == k else cs
+            for t, r0 in enumerate(range(0, n1, rows)):
+                r1 = min(n1, r0 + rows)
+                r = r1 - r0
+                if r0 >= 3 and r1 + 3 <= n1:
+                    w = samples[r0 - 3:r1 + 3, cs]
+                else:  # the rest extension theta_{-3..-1} = theta_0, theta_{N+1..N+3} = theta_N
+                    w = samples[np.clip(np.arange(r0 - 3, r1 + 3), 0, n), cs]
+                p2, p1, mid, nx1, nx2 = w[1:r + 1], w[2:r + 2], w[3:r + 3], w[4:r + 4], w[5:r + 5]
+                if keep:  # Eq. (19), in the operation order the reports have always used
+                    tmp = work[0, :r, :kc]
+                    v, a, j = (derivatives[name][r0:r1, cs] for name in names)
+                    mul(sub(nx1, p1, v), c1, v)
+                    add(nx1, p1, a)
+                    a -= mul(mid, 2.0, tmp)
+                    a *= c2
+                    sub(nx2, p2, j)
+                    j += mul(sub(p1, nx1, tmp), 2.0, tmp)
+                    j *= c3
+                    continue
+                s_lo = max(1, r0) - r0  # stencils S_i, i = 1 .. N-1
+                s_cnt = max(0, min(n, r1) - r0 - s_lo)
+                lo3 = max(d3_range[0], r0) - r0
+                cnt3 = max(0, min(d3_range[1], r1 if r1 < n1 else r1 + 3) - r0 - lo3)
+                lo6 = max(d6_range[0], r0) - r0
+                cnt6 = max(0, min(d6_range[1], r1) - r0 - lo6)
+                key = (r, kc, s_lo, s_cnt, lo3, cnt3, lo6, cnt6)
+                lay = layouts.get(key)
+                if lay is None:  # every interior tile has the same shape: its views are built once
+                    lay = layouts[key] = _Layout(work, group, *key)
+                ext, fig = self.extreme[t], self.figures[t]
+                if local:  # the same operations as above, before the scale factors
+                    v, a, j = lay.v, lay.a, lay.j
+                    add(nx1, p1, a)
+                    a -= mul(mid, 2.0, j)
+                    sub(nx2, p2, j)
+                    j += mul(sub(p1, nx1, v), 2.0, v)  # unscaled, j is the stencil S_i of Eq. (20)
+                    sub(nx1, p1, v)
+                    lay.reduce(big, "vaj", ext[0, :, ls])
+                    lay.reduce(small, "vaj", ext[1, :, ls])
+                    mul(lay.s_in, lay.s_in, lay.s_sq)
+                    lay.reduce(add, "s_sq", fig[_S_SUM, ls])
+                else:
+                    for i, name in enumerate(names):
+                        x = derivatives[name][r0:r1, cs]
+                        _lanes(big, x, ext[0, i, ls], group)
+                        _lanes(small, x, ext[1, i, ls], group)
+                _lanes(big, mid, fig[_POS_HI, ls], group)
+                _lanes(small, mid, fig[_POS_LO, ls], group)
+                # third differences j = r0 .. r1+2 (u = j - r0) of the extended samples, as three
+                # first differences: one pass fewer than the stencil form, and exact wherever
+                # neighbouring values are within a factor of two of each other (Sterbenz)
+                sub(w[1:], w[:-1], lay.e1)
+                sub(lay.e1[1:], lay.e1[:-1], lay.e2)
+                sub(lay.e2[1:], lay.e2[:-1], lay.d3)
+                if not local:  # S_i = Delta^3 theta_{i-2} + Delta^3 theta_{i-1}
+                    s = add(lay.s_a, lay.s_b, lay.s_sq_given)
+                    mul(s, s, s)
+                    lay.reduce(add, "s_sq_given", fig[_S_SUM, ls])
+                mul(lay.d3_part, lay.d3_part, lay.sq)
+                lay.reduce(add, "sq", fig[_D3_SUM, ls])
+                lay.reduce(big, "sq", fig[_D3_MAX, ls])
+                self.count_d3 += cnt3
+                # sixth differences m = r0 .. r1-1: Delta^3 of the third differences u .. u+3
+                sub(lay.f0[1:], lay.f0[:-1], lay.f1)
+                sub(lay.f1[1:], lay.f1[:-1], lay.f2)
+                sub(lay.f2[1:], lay.f2[:-1], lay.d6)
+                lay.reduce(big, "d6", fig[_D6_HI, ls])
+                lay.reduce(small, "d6", fig[_D6_LO, ls])
+                self.count_d6 += cnt6
+
+    def _collapse(self, table: np.ndarray, ufunc) -> np.ndarray:
+        """A lane table (tiles, lanes x K) reduced to one value per column, shape (K,)."""
+        lanes = ufunc.reduce(table, axis=0)  # over tiles first: the wide, fast direction
+        return ufunc.reduce(lanes.reshape(-1, self.k), axis=0)
+
+    def _first_tile(self, table: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """The first row tile whose lanes hold ``target`` per column, shape (K,)."""
+        lanes = table.shape[1] // self.k
+        hits = np.flatnonzero(table == np.tile(target, lanes))  # tile-major order
+        cols, first = np.unique(hits % self.k, return_index=True)
+        tile = np.zeros(self.k, dtype=np.int64)
+        tile[cols] = hits[first] // table.shape[1]
+        return tile
+
+    def figure(self, name: str) -> np.ndarray:
+        """A figure of :data:`_FIGURES` per column, shape (K,)."""
+        return self._collapse(self.figures[:, list(_FIGURES).index(name)], _FIGURES[name])
+
+    def peaks(self, times: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Largest |derivative| per column and its time, as :func:`_peaks` gives them."""
+        out, located = {}, {}
+        for i, name in enumerate(self.scale):
+            c = self.scale[name]
+            # scaled here, so values the scale rounds together tie as they do in the derivative
+            t_hi, t_lo = self.extreme[:, 0, i] * c, self.extreme[:, 1, i] * c
+            hi, lo = self._collapse(t_hi, np.maximum), self._collapse(t_lo, np.minimum)
+            if np.isnan(hi).any() or np.isnan(lo).any():
+                out[name] = _peaks(self._rows(0, self.samples.shape[0], None)[name], times)
+                continue
+            neg = -lo > hi
+            # the first row tile holding the extreme; the first row in it is looked up below
+            tile = np.where(neg, self._first_tile(t_lo, lo), self._first_tile(t_hi, hi))
+            located[name] = (np.where(neg, -lo, hi), np.where(neg, lo, hi), tile)
+        where = {name: np.empty(self.k, dtype=np.int64) for name in located}
+        tiles = np.unique(np.concatenate([tile for _, _, tile in located.values()])) if located else []
+        for t in tiles:  # one block of derivatives per tile, for every column that needs it
+            need = np.zeros(self.k, dtype=bool)
+            for _, _, tile in located.values():
+                need |= tile == t
+            cols = np.flatnonzero(need)
+            every = cols.size == self.k
+            r0 = int(t) * self.rows
+            block = self._rows(r0, r0 + self.rows, None if every else cols)
+            for name, (_, target, tile) in located.items():
+                pick = np.flatnonzero(tile[cols] == t)
+                if every and pick.size == self.k:
+                    where[name] = r0 + (block[name] == target).argmax(axis=0)
+                else:
+                    at = cols[pick]
+                    where[name][at] = r0 + (block[name][:, pick] == target[at]).argmax(axis=0)
+        out.update({name: (peak, times[where[name]]) for name, (peak, _, _) in located.items()})
+        return {name: out[name] for name in self.scale}
+
+    def _rows(self, r0: int, r1: int, cols: np.ndarray | None) -> dict[str, np.ndarray]:
+        """The derivatives at rows r0..r1-1 (of some columns), bit for bit as the whole sweep gives them."""
+        if self.derivatives is not None:
+            return {name: d[r0:r1] if cols is None else d[r0:r1, cols] for name, d in self.derivatives.items()}
+        lo, hi = max(0, r0 - 2), min(self.samples.shape[0], r1 + 2)  # Eq. (19) reaches two rows
+        part = self.samples[lo:hi] if cols is None else self.samples[lo:hi, cols]
+        return {name: d[r0 - lo:r1 - lo] for name, d in differences(part, self.h).items()}
+
+    def endpoints(self) -> dict[str, np.ndarray]:
+        """The derivatives at the first and the last sample, shape (2, K) each."""
+        n = self.samples.shape[0] - 1
+        first, last = self._rows(0, 1, None), self._rows(n, n + 1, None)
+        return {name: np.concatenate([first[name], last[name]]) for name in first}
+
+
+#: Smallest square for which sqrt(x * x) == |x| is exact (the smallest normal double).
+_SQUARE_EXACT = np.finfo(float).tiny
+
+
 def _third_differences(samples: np.ndarray, rest: bool) -> np.ndarray:
-    """``Delta^3 theta_i`` over the samples, extended at rest by three samples at each end when ``rest``."""
-    if rest:
-        ext = np.concatenate([samples[:1], samples[:1], samples[:1], samples, samples[-1:], samples[-1:],
-                              samples[-1:]], axis=0)
-    else:
-        ext = samples
-    d3 = ext[3:] - ext[:-3]
-    d3 += 3.0 * (ext[1:-2] - ext[2:-1])
-    return d3
+    """``Delta^3 theta_i`` over the samples, extended at rest by three samples at each end when ``rest``.
+
+    As three first differences, like the scoring sweep.
+    """
+    ext = np.concatenate([samples[:1]] * 3 + [samples] + [samples[-1:]] * 3, axis=0) if rest else samples
+    return np.diff(ext, n=3, axis=0)
 
 
 def differences(samples: np.ndarray, h: float) -> dict[str, np.ndarray]:
@@ -76,18 +356,7 @@ def differences(samples: np.ndarray, h: float) -> dict[str, np.ndarray]:
     >>> d["acceleration"][2:4, 0].tolist()
     [2.0, 2.0]
     """
-    ext = np.concatenate([samples[:1], samples[:1], samples, samples[-1:], samples[-1:]], axis=0)
-    m = samples.shape[0]
-    prev2, prev1, mid, next1, next2 = (ext[i:i + m] for i in range(5))
-    velocity = next1 - prev1
-    velocity *= 1.0 / (2.0 * h)
-    acceleration = next1 + prev1
-    acceleration -= 2.0 * mid
-    acceleration *= 1.0 / h**2
-    jerk = next2 - prev2
-    jerk += 2.0 * (prev1 - next1)
-    jerk *= 1.0 / (2.0 * h**3)
-    return {"velocity": velocity, "acceleration": acceleration, "jerk": jerk}
+    return _Scan(samples, h, figures=False).derivatives
 
 
 def continuous_derivatives(rep: Continuous, times: np.ndarray) -> dict[str, np.ndarray]:
@@ -146,6 +415,11 @@ def violations(times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np
     peaks : dict, optional
         Precomputed ``quantity -> (peak, time)`` per column.
     """
+    return _violations(times, samples, derivatives, limits, columns, peaks=peaks)
+
+
+def _violations(times, samples, derivatives, limits, columns, *, peaks=None, extrema=None) -> list[Violation]:
+    """:func:`violations`, with the samples' column maxima and minima when already known."""
     if limits is None:
         return []
     k = samples.shape[1]
@@ -153,7 +427,7 @@ def violations(times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np
     out: list[Violation] = []
     pmax, pmin = np.tile(limits.position_max, reps), np.tile(limits.position_min, reps)
     if np.isfinite(pmax).any() or np.isfinite(pmin).any():
-        hi, lo = samples.max(axis=0), samples.min(axis=0)
+        hi, lo = extrema if extrema is not None else (samples.max(axis=0), samples.min(axis=0))
         for c in np.flatnonzero(hi > pmax):
             t = times[int(np.argmax(samples[:, c]))]
             out.append(Violation(columns[c], "position", float(hi[c]), float(pmax[c]), float(t), int(c)))
@@ -289,25 +563,33 @@ def score_samples(
     """
     h = problem.h
     times = problem.times
-    if derivatives is None:
-        derivatives = continuous_derivatives(continuous, times) if continuous is not None else differences(samples, h)
+    if derivatives is None and continuous is not None:
+        derivatives = continuous_derivatives(continuous, times)
     values = problem.values if targets is None else targets
     errors = samples[problem.knot_index] - values
-    if continuous is not None:
-        ends = np.array([0.0, float(times[-1])])
-        endpoint = {name: np.asarray(continuous(ends, order)) for name, order in DERIVATIVES}
-    else:
-        endpoint = {name: derivatives[name][[0, -1]] for name, _ in DERIVATIVES}
-    peaks = {name: _peaks(derivatives[name], times) for name, _ in DERIVATIVES}
-    d3 = _third_differences(samples, rest=problem.knots.at_rest)
+    k = samples.shape[1]
     with np.errstate(over="ignore"):
+        scan = _Scan(samples, h, rest=problem.knots.at_rest, derivatives=derivatives)
+        if continuous is not None:
+            ends = np.array([0.0, float(times[-1])])
+            endpoint = {name: np.asarray(continuous(ends, order)) for name, order in DERIVATIVES}
+        else:
+            endpoint = scan.endpoints()
+        peaks = scan.peaks(times)
         scale = 1.0 / h**3
-        cost_controller = 0.5 * h * scale**2 * np.einsum("ik,ik->k", d3, d3)
-        d6 = d3[3:] - d3[:-3]
-        d6 += 3.0 * (d3[1:-2] - d3[2:-1])
-        zigzag = _peaks(d6, np.zeros(d6.shape[0]))[0] / 64.0 if d6.shape[0] else np.zeros(samples.shape[1])
-        peak_ctrl = _peaks(d3, np.zeros(d3.shape[0]))[0] * scale
-        cost = discrete_cost(samples, h)
+        cost_controller = 0.5 * h * scale**2 * scan.figure("d3_sum")
+        max_d3sq = scan.figure("d3_max")
+        if not scan.count_d3:
+            peak_ctrl = np.zeros(k)
+        elif np.all((max_d3sq >= _SQUARE_EXACT) & (max_d3sq < np.inf)):
+            # sqrt(fl(x * x)) == |x| for every double whose square is normal and finite
+            peak_ctrl = np.sqrt(max_d3sq) * scale
+        else:
+            peak_ctrl = np.abs(_third_differences(samples, problem.knots.at_rest)).max(axis=0) * scale
+        hi6, lo6 = scan.figure("d6_hi"), scan.figure("d6_lo")
+        zigzag = np.where(-lo6 > hi6, -lo6, hi6) / 64.0 if scan.count_d6 else np.zeros(k)
+        cost = 0.5 * h * scan.figure("s_sum") / (2.0 * h**3) ** 2
+        pos_hi, pos_lo = scan.figure("pos_hi"), scan.figure("pos_lo")
     return Score(
         cost=cost,
         cost_controller=cost_controller,
@@ -320,11 +602,12 @@ def score_samples(
         endpoint=endpoint,
         peak={k: v[0] for k, v in peaks.items()},
         peak_time={k: v[1] for k, v in peaks.items()},
-        position_min=samples.min(axis=0),
-        position_max=samples.max(axis=0),
+        position_min=pos_lo,
+        position_max=pos_hi,
         span=problem.values.max(axis=0) - problem.values.min(axis=0),
         derivatives_from="continuous" if continuous is not None else "differences",
-        violations=violations(times, samples, derivatives, problem.knots.limits, problem.column_names, peaks=peaks),
+        violations=_violations(times, samples, derivatives, problem.knots.limits, problem.column_names,
+                               peaks=peaks, extrema=(pos_hi, pos_lo)),
     )
 
 

@@ -100,15 +100,26 @@ class SampleSpline:
         if times.size < 6:
             raise InputError(f"resampling needs at least 6 samples for a quintic spline, got {times.size}")
         self.rest = _at_rest(samples) if rest is None else rest
+        # Fit unit-scale columns and scale back on evaluation: the spline's derivative
+        # coefficients are differences divided by knot spacings, which overflow (and then
+        # give inf - inf = nan) for values near 1e305 long before the derivatives themselves do.
+        self.scale = _column_scale(samples)
         zero = np.zeros(samples.shape[1:])
         bc = ([(1, zero), (2, zero)], [(1, zero), (2, zero)]) if self.rest else None
-        self.spline = make_interp_spline(times, samples, k=5, bc_type=bc)
+        self.spline = make_interp_spline(times, samples / self.scale, k=5, bc_type=bc)
         self.breakpoints = times
         self.description = ("C4 quintic spline through the samples (make_interp_spline k=5, "
                             + ("zero end velocity and acceleration)" if self.rest else "not-a-knot ends)"))
 
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
-        return self.spline(np.asarray(t, dtype=float), nu)
+        with np.errstate(over="ignore"):  # a derivative beyond double range is inf, refused by every writer
+            return self.spline(np.asarray(t, dtype=float), nu) * self.scale
+
+
+def _column_scale(samples: np.ndarray) -> np.ndarray:
+    """The largest magnitude of each column (1 for an all-zero column): the spline is fitted to samples / scale."""
+    scale = np.max(np.abs(samples), axis=0) if samples.shape[0] else np.ones(samples.shape[1:])
+    return np.where((scale > 0) & np.isfinite(scale), scale, 1.0)
 
 
 def resample(times: np.ndarray, samples: np.ndarray, period: float, continuous=None,

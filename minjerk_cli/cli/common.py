@@ -6,7 +6,9 @@ input (file, field, option); 3 numerical failure (divergence, lost accuracy).
 
 from __future__ import annotations
 
+import errno
 import functools
+import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -14,6 +16,7 @@ from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
+from typer.exceptions import TyperException
 
 from minjerk_cli.errors import MinjerkError
 from minjerk_cli.output.tables import compact as fmt
@@ -40,30 +43,105 @@ OPTION_FOR = {
 }
 
 
+#: Longest error or warning line (after ``minjerk: error: ``): the middle of a longer one is elided.
+MESSAGE_LIMIT = 400
+EXIT_INTERRUPTED = 130
+
+
 def fail(message: str, code: int) -> None:
-    """Print one line on stderr and exit with ``code``."""
-    sys.stderr.write(f"minjerk: error: {message}\n")
+    """Print one line on stderr and exit with ``code``.
+
+    The message is made one terminal-safe line: a newline in a library's
+    text, an escape sequence from a file name or a knot file's ``name`` is
+    shown escaped, never acted on.
+    """
+    from minjerk_cli.output.tables import printable
+
+    sys.stderr.write(f"minjerk: error: {printable(message, MESSAGE_LIMIT)}\n")
     sys.stderr.flush()
     raise typer.Exit(code)
 
 
-def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """Library warnings as one ``minjerk: warning:`` line each (no source lines, no paths)."""
-    text = " ".join(str(message).split())
-    sys.stderr.write(f"minjerk: warning: {category.__name__}: {text[:300]}\n")
+def _warning_line(message, category) -> str:
+    """A library warning as one ``minjerk: warning:`` line (no source lines, no paths)."""
+    from minjerk_cli.output.tables import printable
+
+    return f"minjerk: warning: {category.__name__}: {printable(message, 300)}\n"
+
+
+def _subject(kwargs: dict) -> str | None:
+    """The input file a command works on, to name it in a message that would otherwise name none."""
+    for key in ("trajectory", "knots"):
+        value = kwargs.get(key)
+        if isinstance(value, (list, tuple)):
+            value = value[0] if len(value) == 1 else None
+        if value is not None:
+            return "<stdin>" if str(value) == "-" else str(value)
+    return None
+
+
+def _named(subject: str | None, message: str) -> str:
+    return f"{subject}: {message}" if subject and not message.startswith(f"{subject}:") else message
+
+
+# OS errors that mean the output stream itself failed (a closed pipe, a full disk behind a redirection)
+_STREAM_ERRNOS = frozenset({errno.EPIPE, errno.ENOSPC, errno.EIO, errno.EFBIG, errno.EDQUOT, errno.EBADF})
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null after it failed, so the interpreter's final flush cannot fail again."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return  # not a real file (an in-process runner): nothing is flushed at exit
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, fd)
+        os.close(null)
+    except OSError:
+        pass
 
 
 def handle_errors(func: Callable) -> Callable:
-    """Turn a MinjerkError into one line on stderr and its exit status."""
+    """Turn every failure a user can meet into one line on stderr and its exit status.
+
+    MinjerkError: its own status (2 input, 3 numerical, 3 output); MemoryError
+    and arithmetic overflow: 3; an operating-system error: 3, naming the file
+    (``<stdout>`` for a closed pipe or a full disk behind ``--out -``);
+    Ctrl-C: 130; any other exception (a bug): 3, one line naming it (the
+    traceback with ``MINJERK_TRACEBACK=1``).  An empty ``--out`` is refused
+    (2) before any work, rather than silently meaning the default.
+    """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any):
         import warnings
 
+        subject = _subject(kwargs)
+        # Library warnings (numpy's "overflow encountered", ...) are held until the command ends:
+        # a run that fails says so in its one error line, without the warnings that led there.
+        held: list[str] = []
+
+        def flush() -> None:
+            if held:
+                sys.stderr.write("".join(held))
+                held.clear()
+
         try:
+            if kwargs.get("out") == "":
+                from minjerk_cli.errors import InputError
+
+                raise InputError("--out '': an empty path; give a file or folder name (or '-' for stdout)")
             with warnings.catch_warnings():
-                warnings.showwarning = _one_line_warning
-                return func(*args, **kwargs)
+                warnings.showwarning = lambda message, category, *rest, **kw: held.append(
+                    _warning_line(message, category))
+                try:
+                    result = func(*args, **kwargs)
+                except typer.Exit:  # the command's own status (a failed check, a batch): its warnings count
+                    flush()
+                    raise
+            flush()
+            return result
         except MinjerkError as exc:
             message = str(exc)
             flag = OPTION_FOR.get(exc.keyword or "")
@@ -71,11 +149,30 @@ def handle_errors(func: Callable) -> Callable:
                 message += f" (option {flag})"
             fail(message, exc.exit_code)
         except MemoryError:
-            fail("out of memory; use a larger sample period or fewer samples", 3)
+            fail(_named(subject, "out of memory; use a larger sample period or fewer samples"), EXIT_NUMERICAL)
+        except ArithmeticError as exc:  # a float overflow Python raises instead of returning inf
+            reason = " ".join(str(a) for a in exc.args if isinstance(a, str)) or type(exc).__name__
+            what = "division by zero" if isinstance(exc, ZeroDivisionError) else "numerical overflow"
+            fail(_named(subject, f"{what} ({reason}); the values or their derivatives are too large for double "
+                                 "precision at this sample period"), EXIT_NUMERICAL)
         except OSError as exc:  # an output path that cannot be written, a vanished input
-            fail(f"{exc.filename or ''}: {exc.strerror or exc}".lstrip(": "), 3)
+            reason = exc.strerror or str(exc) or type(exc).__name__
+            if exc.filename is not None:
+                fail(f"{exc.filename}: {reason}", EXIT_NUMERICAL)
+            if isinstance(exc, BrokenPipeError) or exc.errno in _STREAM_ERRNOS or "os error" in reason:
+                _silence_stdout()
+                fail(f"<stdout>: cannot write: {reason}", EXIT_NUMERICAL)
+            fail(_named(subject, reason), EXIT_NUMERICAL)
         except KeyboardInterrupt:
-            fail("interrupted", 130)
+            fail("interrupted", EXIT_INTERRUPTED)
+        except (typer.Exit, typer.Abort, TyperException):  # the command's own exit, click's usage errors
+            raise
+        except Exception as exc:
+            # a bug: one line naming it rather than a traceback; MINJERK_TRACEBACK=1 shows the traceback
+            if os.environ.get("MINJERK_TRACEBACK"):
+                raise
+            fail(_named(subject, f"internal error: {type(exc).__name__}: {exc} (MINJERK_TRACEBACK=1 shows where)"),
+                 EXIT_NUMERICAL)
 
     return wrapper
 
@@ -259,15 +356,20 @@ def plan_options(solver: str, tolerance: float | None) -> None:
 
 
 def emit_table(fmt_name: str, columns: Sequence[str], rows: Sequence[Sequence[Any]], data: dict, rich_table) -> None:
-    """Write a table command's result: csv, json or markdown alone on stdout, else the rich table."""
+    """Write a table command's result: csv, json or markdown alone on stdout, else the rich table.
+
+    The text is made (and every number checked finite) before anything is
+    printed: a NaN or an infinity is exit 3 with nothing on stdout.
+    """
     from minjerk_cli.output.files import to_json
-    from minjerk_cli.output.tables import to_csv, to_markdown
+    from minjerk_cli.output.tables import check_finite, to_csv, to_markdown
 
     if fmt_name == "csv":
-        sys.stdout.write(to_csv(columns, rows))
+        sys.stdout.write(to_csv(columns, rows, "<stdout>"))
     elif fmt_name == "json":
-        sys.stdout.write(to_json(data))
+        sys.stdout.write(to_json(data, source="<stdout>"))
     elif fmt_name == "markdown":
-        sys.stdout.write(to_markdown(columns, rows))
+        sys.stdout.write(to_markdown(columns, rows, destination="<stdout>"))
     else:
+        check_finite(columns, rows, "<stdout>")
         console().print(rich_table())

@@ -35,7 +35,7 @@ def compare_command(
     config_file: ConfigOption = None,
     sets: SetOption = None,
     fmt_name: FormatOption = "table",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Also write compare.csv, compare.json and overlay PNGs here.")] = None,
+    out: Annotated[Optional[str], typer.Option("--out", "-o", metavar="PATH", help="Also write compare.csv, compare.json and overlay PNGs here.")] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="With --out: write the overlay PNGs.")] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     sample_period: SamplePeriodOption = None,
@@ -46,7 +46,7 @@ def compare_command(
     from minjerk_cli.cli.common import plan_options
     from minjerk_cli.compare import compare
     from minjerk_cli.config import load_config
-    from minjerk_cli.output.files import write_json, write_text
+    from minjerk_cli.output.files import to_json, write_text
     from minjerk_cli.output.tables import to_csv
 
     check_format(fmt_name)
@@ -56,25 +56,32 @@ def compare_command(
         raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
     config = load_config(config_file, sets or ())
     plan_options(solver, None)
-    if out is not None:
+    outdir = Path(out) if out is not None else None
+    if outdir is not None:
         from minjerk_cli.output.folder import check_target
 
-        check_target(out)
+        check_target(outdir)
     table = load_table(knots, sample_period, duration, tolerance)
     with network_progress(not quiet) as progress:
         result = compare(table, config, solver, trig=trig, quintic=quintic, progress=progress)
     columns, rows, data = result.flat_columns(), result.flat_rows(), result.to_dict()
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        write_text(out / "compare.csv", to_csv(columns, rows))
-        write_json(out / "compare.json", data)
-        if plots:
-            from minjerk_cli.output.plots import plot_compare
+    if outdir is not None:
+        from minjerk_cli.output.folder import OutputFolder
 
-            series = {m: {"position": p.result.samples, **p.derivatives} for m, p in result.plans.items()}
-            plot_compare(out / "compare.png", result.plans[result.baseline].times, series, table.times, table.values,
-                         table.joints, table.units)
-    emit_table(fmt_name, columns, rows, data, lambda: _rich_table(result, out))
+        # every text is made (and every number checked finite) before the folder is touched;
+        # compare.json goes in last and marks a complete set
+        csv_text = to_csv(columns, rows, str(outdir / "compare.csv"))
+        json_text = to_json(data, source=str(outdir / "compare.json"))
+        with OutputFolder(outdir, marker="compare.json") as folder:
+            write_text(folder.path("compare.csv"), csv_text)
+            if plots:
+                from minjerk_cli.output.plots import plot_compare
+
+                series = {m: {"position": p.result.samples, **p.derivatives} for m, p in result.plans.items()}
+                plot_compare(folder.path("compare.png"), result.plans[result.baseline].times, series, table.times,
+                             table.values, table.joints, table.units)
+            write_text(folder.path("compare.json"), json_text)
+    emit_table(fmt_name, columns, rows, data, lambda: _rich_table(result, outdir))
     for m, p in result.plans.items():
         if p.diagnostics.converged is False:
             warn(f"the {m} solver did not converge: {p.diagnostics.reason or 'stopped early'}")
@@ -82,8 +89,13 @@ def compare_command(
 
 def _rich_table(result, out: Path | None):
     from rich import box
-    from rich.markup import escape
+    from rich.markup import escape as markup
     from rich.table import Table
+
+    from minjerk_cli.output.tables import printable
+
+    def escape(text: str) -> str:  # neither rich markup nor terminal control sequences from the knot file
+        return markup(printable(text))
 
     base, judged = result.baseline, result.solver
     others = [m for m in result.methods if m not in (base, judged)]

@@ -7,6 +7,8 @@ a process pool, a bad file is reported and the others still complete.
 
 from __future__ import annotations
 
+import math
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,21 +96,34 @@ def check_outdir(outdir: Path) -> None:
 
 
 def _batch_member(args: tuple[Path, PlanOptions, Path]) -> dict:
-    """One file of a batch, in a worker process: never raises for bad input."""
+    """One file of a batch, in this process or a worker: never raises, except KeyboardInterrupt.
+
+    A batch survives its members, so anything a member raises becomes a
+    failed outcome naming the file: bad input, numerical trouble, an OS or
+    memory error, and (reported as such) an unexpected exception.
+    """
     from minjerk_cli.errors import MinjerkError
 
     knots, options, outdir = args
+
+    def failed(message: str, code: int) -> dict:
+        if not message.startswith(str(knots)):
+            message = f"{knots}: {message}"  # numerical errors do not name the file themselves
+        return {"file": str(knots), "ok": False, "message": message, "exit": code}
+
     try:
         traj = plan_file(knots, options, outdir)
     except MinjerkError as exc:
-        message = str(exc)
-        if not message.startswith(str(knots)):
-            message = f"{knots}: {message}"  # numerical errors do not name the file themselves
-        return {"file": str(knots), "ok": False, "message": message, "exit": exc.exit_code}
+        return failed(str(exc), exc.exit_code)
     except OSError as exc:
-        return {"file": str(knots), "ok": False, "message": f"{exc.filename or knots}: {exc.strerror}", "exit": 3}
+        return failed(f"{exc.filename or knots}: {exc.strerror or exc}", 3)
     except MemoryError:
-        return {"file": str(knots), "ok": False, "message": f"{knots}: out of memory", "exit": 3}
+        return failed("out of memory; use a larger sample period or fewer samples", 3)
+    except ArithmeticError as exc:
+        return failed(f"numerical overflow ({exc}); the values or their derivatives are too large for double "
+                      "precision at this sample period", 3)
+    except Exception as exc:  # a bug must not take the other members down; its name is kept
+        return failed(f"unexpected {type(exc).__name__}: {exc}", 3)
     score = traj.score
     if traj.diagnostics.converged is False and not options.allow_unconverged:
         return {"file": str(knots), "ok": False, "exit": 3, "out": str(outdir),
@@ -117,6 +132,180 @@ def _batch_member(args: tuple[Path, PlanOptions, Path]) -> dict:
     return {"file": str(knots), "ok": True, "out": str(outdir), "samples": int(traj.times.size),
             "cost": float(score.cost.sum()), "knot_error_max": float(score.knot_error_max.max()),
             "violations": len(traj.violations), "converged": traj.diagnostics.converged}
+
+
+def _interrupted(item: tuple[Path, PlanOptions, Path]) -> dict:
+    return {"file": str(item[0]), "ok": False, "message": f"{item[0]}: interrupted", "exit": 130,
+            "interrupted": True}
+
+
+def _worker_init() -> None:
+    """A pool worker ignores Ctrl-C between members (an idle worker must not die with a traceback)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def _worker_member(item: tuple[Path, PlanOptions, Path]) -> dict:
+    """:func:`_batch_member` in a worker: Ctrl-C interrupts the member (its staging folder is removed)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return _batch_member(item)
+    except KeyboardInterrupt:
+        return _interrupted(item)
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _isolated_child(item, conn) -> None:
+    _worker_init()
+    try:
+        conn.send(_worker_member(item))
+    finally:
+        conn.close()
+
+
+def _died(item: tuple[Path, PlanOptions, Path], exitcode: int | None) -> dict:
+    import signal
+
+    if exitcode is not None and exitcode < 0:
+        try:
+            how = f"was killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            how = f"was killed by signal {-exitcode}"
+        if -exitcode == signal.SIGKILL:
+            how += " (out of memory?)"  # what the kernel's OOM killer sends
+    else:
+        how = f"exited with status {exitcode}" if exitcode is not None else "died"
+    return {"file": str(item[0]), "ok": False, "exit": 3,
+            "message": f"{item[0]}: the worker process planning it {how}"}
+
+
+def _context():
+    """How batch workers start: from a fork server (or spawned), never forked from this process.
+
+    A forked copy of a process that has used polars (or any library with its
+    own thread pool) can deadlock in the child; the fork server starts clean,
+    with the planning modules preloaded, and forks cheap workers from there.
+    """
+    import multiprocessing
+
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["minjerk_cli.api", "minjerk_cli.cli.plan"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
+def _run_isolated(item: tuple[Path, PlanOptions, Path]) -> dict:
+    """One member alone in a fresh process, so a death is its own: the outcome, or a failure naming how it died."""
+    import signal
+
+    ctx = _context()
+    receive, send = ctx.Pipe(duplex=False)
+    # the child starts with Ctrl-C blocked and ignores it until it runs the member
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        child = ctx.Process(target=_isolated_child, args=(item, send), daemon=True)
+        child.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    send.close()
+    try:
+        try:
+            outcome = receive.recv()
+        except EOFError:  # the child died before sending its outcome
+            outcome = None
+        child.join()
+    except KeyboardInterrupt:
+        if child.is_alive():
+            try:
+                os.kill(child.pid, signal.SIGINT)
+            except OSError:
+                pass
+        child.join()
+        raise
+    finally:
+        receive.close()
+    return outcome if outcome is not None else _died(item, child.exitcode)
+
+
+def _run_pool(work: list, jobs: int) -> list[dict]:
+    """Plan the members in a process pool; members a dying worker took down are re-run one by one, isolated."""
+    import signal
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    outcomes: list[dict | None] = [None] * len(work)
+    broken: list[int] = []
+    pool = None
+    try:
+        # workers start with Ctrl-C blocked: none can die of it before _worker_init ignores it
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            pool = ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=_context(),
+                                       initializer=_worker_init)
+            futures = []
+            for item in work:
+                try:
+                    futures.append(pool.submit(_worker_member, item))
+                except BrokenProcessPool:  # a worker died already: the rest are re-run below
+                    futures.append(None)
+        finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a Ctrl-C meanwhile is raised here
+        for i, future in enumerate(futures):
+            try:
+                if future is None:
+                    raise BrokenProcessPool
+                outcomes[i] = future.result()
+            except BrokenProcessPool:
+                broken.append(i)
+    except KeyboardInterrupt:
+        if pool is not None:
+            # Ctrl-C at the terminal reaches the workers too; `kill -INT` of this process alone is passed on
+            processes = getattr(pool, "_processes", None) or {}
+            for process in list(processes.values()):
+                try:
+                    os.kill(process.pid, signal.SIGINT)
+                except (OSError, AttributeError, TypeError):
+                    pass
+            pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    for i in broken:
+        outcomes[i] = _run_isolated(work[i])
+    return outcomes
+
+
+def _run_batch(files: list[Path], options: PlanOptions, base: Path, jobs: int, quiet: bool) -> int:
+    """Plan every file into its folder under ``base``; returns the exit status.
+
+    A member that fails (bad input, numerical trouble, a worker that dies)
+    is reported on its own line and in the table; the others complete.
+    Ctrl-C stops the batch (KeyboardInterrupt, exit 130 in handle_errors).
+    """
+    from minjerk_cli.output.tables import printable
+
+    folders = batch_folders(files, base)
+    work = list(zip(files, [options] * len(files), folders, strict=True))
+    if jobs > 1 and len(files) > 1:
+        outcomes = _run_pool(work, jobs)
+    else:
+        outcomes = [_batch_member(w) for w in work]
+    if any(o.get("interrupted") for o in outcomes):
+        raise KeyboardInterrupt
+    for o in outcomes:
+        if not o["ok"]:
+            sys.stderr.write(f"minjerk: error: {printable(o['message'], 400)}\n")
+    if not quiet:
+        console().print(_batch_table(outcomes, options.solver, base))
+    failed = sum(not o["ok"] for o in outcomes)
+    if failed:
+        warn(f"{failed} of {len(outcomes)} knot files failed")
+    return EXIT_FAILED if failed else 0
 
 
 def expand_inputs(paths: list[Path]) -> list[Path]:
@@ -232,36 +421,15 @@ def plan_command(
         raise typer.Exit(EXIT_NUMERICAL)
 
 
-def _run_batch(files: list[Path], options: PlanOptions, base: Path, jobs: int, quiet: bool) -> int:
-    """Plan every file into its folder under ``base``; returns the exit status."""
-    folders = batch_folders(files, base)
-    work = list(zip(files, [options] * len(files), folders, strict=True))
-    if jobs > 1 and len(files) > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
-            outcomes = list(pool.map(_batch_member, work))
-    else:
-        outcomes = [_batch_member(w) for w in work]
-    for o in outcomes:
-        if not o["ok"]:
-            sys.stderr.write(f"minjerk: error: {o['message']}\n")
-    if not quiet:
-        console().print(_batch_table(outcomes, options.solver, base))
-    failed = sum(not o["ok"] for o in outcomes)
-    if failed:
-        warn(f"{failed} of {len(outcomes)} knot files failed")
-    return EXIT_FAILED if failed else 0
-
-
 def _batch_table(outcomes: list[dict], solver: str, base: Path):
     from rich import box
     from rich.markup import escape
     from rich.table import Table
 
     from minjerk_cli.cli.common import fmt
+    from minjerk_cli.output.tables import printable
 
-    t = Table(title=escape(f"batch: {solver} solver -> {base}"), title_justify="left", box=box.SIMPLE_HEAD)
+    t = Table(title=escape(printable(f"batch: {solver} solver -> {base}")), title_justify="left", box=box.SIMPLE_HEAD)
     widest = min(48, max(len(o["file"]) for o in outcomes))
     for head in ("file", "outcome", "samples", "cost", "knot max", "violations"):
         t.add_column(head, justify="left" if head in ("file", "outcome") else "right",
@@ -269,8 +437,9 @@ def _batch_table(outcomes: list[dict], solver: str, base: Path):
     for o in outcomes:
         if o["ok"]:
             status = "ok" if o["converged"] is not False else "ok (not converged)"
-            t.add_row(escape(o["file"]), status, str(o["samples"]), fmt(o["cost"]), fmt(o["knot_error_max"]),
+            cost = fmt(o["cost"]) if math.isfinite(o["cost"]) else ">1.8e308"  # a sum of finite costs can overflow
+            t.add_row(escape(printable(o["file"])), status, str(o["samples"]), cost, fmt(o["knot_error_max"]),
                       str(o["violations"]))
         else:
-            t.add_row(escape(o["file"]), "[bold red]failed[/]", "-", "-", "-", "-")
+            t.add_row(escape(printable(o["file"])), "[bold red]failed[/]", "-", "-", "-", "-")
     return t

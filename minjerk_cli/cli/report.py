@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -27,24 +28,36 @@ def report_command(
     urdf: UrdfOption = None,
     joint_limits: JointLimitsOption = None,
     fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="table, or json (the report alone on stdout).")] = "table",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Also write the JSON report to this file.")] = None,
+    out: Annotated[Optional[str], typer.Option("--out", "-o", metavar="PATH", help="Also write the JSON report to this file.")] = None,
 ) -> None:
     """Score a trajectory CSV against knots: jerk cost, knot errors, end derivatives, peaks, limits."""
     from minjerk_cli.assess import assess
     from minjerk_cli.cli.common import check_format
     from minjerk_cli.output.files import to_json
     from minjerk_cli.output.folder import publish_single
+    from minjerk_cli.output.tables import printable
 
     check_format(fmt_name, ("table", "json"))
+    if out is not None:
+        # --out must not replace any input: the knot file and robot descriptions as well as the trajectory
+        for given in (knots, urdf, joint_limits):
+            if given is not None and Path(out).exists() and Path(given).exists() and os.path.samefile(out, given):
+                from minjerk_cli.errors import InputError
+
+                raise InputError(f"{out}: the output would overwrite the input", keyword="out")
     times, values, columns, source = read_trajectory_input(trajectory)
     traj = assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits)
-    text = to_json(traj.report(), source=str(out) if out is not None else "report")
+    # a figure that is not finite is refused (exit 3) naming where it would have gone
+    shown = str(out) if out is not None else "<stdout>" if fmt_name == "json" else source
+    text = to_json(traj.report(), source=shown)
     if out is not None:
-        publish_single(out, lambda tmp: tmp.write_text(text, encoding="utf-8"),
+        publish_single(Path(out), lambda tmp: tmp.write_text(text, encoding="utf-8"),
                        same_as=None if trajectory == "-" else Path(trajectory))
     if fmt_name == "json":
         sys.stdout.write(text)
         return
     table = traj.knots
-    console().print(metrics_table(f"{source} against {knots}: {traj.times.size} samples at h = {table.sample_period:g} s",
-                                  traj.score, table.joints, table.units, traj.violations))
+    # the title and the units come from the user's files: shown escaped, never as terminal controls
+    console().print(metrics_table(printable(f"{source} against {knots}: {traj.times.size} samples at "
+                                            f"h = {table.sample_period:g} s"),
+                                  traj.score, table.joints, printable(table.units), traj.violations))

@@ -34,7 +34,7 @@ def sweep_command(
     solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="Method to plan with.")] = "network",
     config_file: ConfigOption = None,
     sets: SetOption = None,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", metavar="PATH", help="Folder for sweep.csv, sweep.json and sweep.png (default minjerk-out/<stem>/sweep/).")] = None,
+    out: Annotated[Optional[str], typer.Option("--out", "-o", metavar="PATH", help="Folder for sweep.csv, sweep.json and sweep.png (default minjerk-out/<stem>/sweep/).")] = None,
     fmt_name: FormatOption = "table",
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write sweep.png.")] = True,
     sample_period: SamplePeriodOption = None,
@@ -45,7 +45,8 @@ def sweep_command(
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
     from minjerk_cli.cli.common import plan_options
     from minjerk_cli.config import load_config
-    from minjerk_cli.output.files import write_json, write_text
+    from minjerk_cli.output.files import to_json, write_text
+    from minjerk_cli.output.folder import OutputFolder, check_target
     from minjerk_cli.output.tables import to_csv
     from minjerk_cli.sweep import SweepResult, parse_range, sweep
 
@@ -54,21 +55,23 @@ def sweep_command(
     section, key, values = parse_range(set_range)
     plan_options(solver, tolerance)
     table = load_table(knots, sample_period, duration, tolerance)
-    outdir = out if out is not None else default_outdir(knots) / "sweep"
-    from minjerk_cli.output.folder import check_target
-
+    outdir = Path(out) if out is not None else default_outdir(knots) / "sweep"
     check_target(outdir)
 
     result = sweep(table, config, section, key, values, solver, joint)
     rows = result.rows()
-    outdir.mkdir(parents=True, exist_ok=True)
-    write_text(outdir / "sweep.csv", to_csv(SweepResult.COLUMNS, rows))
-    write_json(outdir / "sweep.json", result.to_dict())
-    if plots:
-        from minjerk_cli.output.plots import plot_sweep
+    # every text is made (and every number checked finite) before the folder is touched;
+    # sweep.json goes in last and marks a complete set
+    csv_text = to_csv(SweepResult.COLUMNS, rows, str(outdir / "sweep.csv"))
+    json_text = to_json(result.to_dict(), source=str(outdir / "sweep.json"))
+    with OutputFolder(outdir, marker="sweep.json") as folder:
+        write_text(folder.path("sweep.csv"), csv_text)
+        if plots:
+            from minjerk_cli.output.plots import plot_sweep
 
-        plot_sweep(outdir / "sweep.png", result.key, result.values, result.cost, result.knot_error_rms,
-                   result.knot_error_max, result.joints, result.units)
+            plot_sweep(folder.path("sweep.png"), result.key, result.values, result.cost, result.knot_error_rms,
+                       result.knot_error_max, result.joints, result.units)
+        write_text(folder.path("sweep.json"), json_text)
     if not (quiet and fmt_name == "table"):
         emit_table(fmt_name, SweepResult.COLUMNS, rows, result.to_dict(), lambda: _rich_table(result, outdir))
     stalled = [f"{v:g}" for v, c in zip(result.values, result.converged, strict=True) if c is False]
@@ -79,8 +82,13 @@ def sweep_command(
 
 def _rich_table(result, outdir: Path):
     from rich import box
-    from rich.markup import escape
+    from rich.markup import escape as markup
     from rich.table import Table
+
+    from minjerk_cli.output.tables import printable
+
+    def escape(text: str) -> str:  # neither rich markup nor terminal control sequences from the knot file
+        return markup(printable(text))
 
     unit = result.units or "units"
     many = len(result.joints) > 1

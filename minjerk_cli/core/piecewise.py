@@ -49,8 +49,13 @@ KL = KU = 11
 #: A fixed sample further than this (relative to the knot scale) from its
 #: value means the solve lost accuracy.
 CONSTRAINT_RTOL = 1e-9
-#: Samples per evaluation block: bounds the basis (8 floats a sample) on long intervals.
-EVAL_CHUNK = 1 << 16
+#: Samples per evaluation block on long intervals: bounds the basis (8 floats a sample)
+#: and keeps each matrix product below OpenBLAS's threading threshold.  Split over two
+#: threads, the products of a 10^7-sample interval spent ten times longer faulting in
+#: fresh output pages than computing (65536: 3.5 s, 16384: 0.3 s).
+EVAL_CHUNK = 1 << 14
+#: Largest system (8 (L - 1) unknowns) factored dense instead of banded.
+DENSE_MAX = 256
 
 
 def _end_forms(m: np.ndarray):
@@ -122,8 +127,6 @@ class PiecewiseFactor:
     """
 
     def __init__(self, problem: Problem):
-        from scipy.linalg import lapack
-
         self.problem = problem
         self.knot_index = problem.knot_index
         self.m = problem.interval_samples.astype(np.int64)
@@ -183,13 +186,24 @@ class PiecewiseFactor:
         rows, cols, vals = rows[keep], cols[keep], vals[keep]
         # the pieces' natural scales differ by powers of the interval ratio
         self.row_scale, self.col_scale = ruiz_scale(rows, cols, vals, size)
-        ab = band_storage(rows, cols, vals * self.row_scale[rows] * self.col_scale[cols], size, KL, KU)
-        self._lu, self._piv, info = lapack.dgbtrf(ab, KL, KU)
-        if info != 0:
-            raise NumericalError(
-                f"the piecewise minimum-jerk system is singular (LAPACK dgbtrf info={info}); "
-                "this should not happen for a valid knot table"
-            )
+        scaled = vals * self.row_scale[rows] * self.col_scale[cols]
+        # A small system is solved dense (numpy.linalg.solve: dgesv, whose dtrsm covers all
+        # right-hand sides at once, where banded dgbtrs goes column by column).  Partial
+        # pivoting picks the same rows either way: outside the band there are only zeros.
+        # numpy's LAPACK, not scipy's: scipy's dgetrs handed even a 56 x 6 solve to a second
+        # OpenBLAS thread and then often waited ~8 ms for it on a busy machine.
+        self.dense = size <= DENSE_MAX
+        if self.dense:
+            self._matrix = np.zeros((size, size))
+            self._matrix[rows, cols] = scaled
+        else:
+            ab = band_storage(rows, cols, scaled, size, KL, KU)
+            self._lu, self._piv, info = _lapack().dgbtrf(ab, KL, KU)
+            if info != 0:
+                raise NumericalError(
+                    f"the piecewise minimum-jerk system is singular (LAPACK dgbtrf info={info}); "
+                    "this should not happen for a valid knot table"
+                )
 
     # -- right-hand sides and solve ------------------------------------------
     def rhs(self, fixed: np.ndarray) -> np.ndarray:
@@ -237,14 +251,26 @@ class PiecewiseFactor:
             Per interval: quintic coefficients in x (orders 0..5), then the
             zig-zag offset and slope.
         """
-        from scipy.linalg import lapack
-
-        rhs = self.rhs(fixed) * self.row_scale[:, None]
-        x, info = lapack.dgbtrs(self._lu, KL, KU, rhs, self._piv)
-        if info != 0:
-            raise NumericalError(f"the piecewise back-substitution failed (LAPACK dgbtrs info={info})")
+        rhs = self.rhs(fixed)
+        columns = rhs.shape[1]
+        if self.dense and columns == 1:
+            # one right-hand side would take dtrsv, whose rounding differs from the dtrsm a
+            # batch takes: solve two, so a column comes out the same in any batch
+            rhs = np.repeat(rhs, 2, axis=1)
+        rhs *= self.row_scale[:, None]
+        if self.dense:
+            try:
+                x = np.linalg.solve(self._matrix, rhs)
+            except np.linalg.LinAlgError:
+                raise NumericalError("the piecewise minimum-jerk system is singular (LAPACK dgesv); this should "
+                                     "not happen for a valid knot table") from None
+        else:
+            x, info = _lapack().dgbtrs(self._lu, KL, KU, rhs, self._piv, overwrite_b=True)
+            if info != 0:
+                raise NumericalError(f"the piecewise back-substitution failed (LAPACK dgbtrs info={info})")
+        x = x[:, :columns]
         x *= self.col_scale[:, None]
-        return x.reshape(self.m.size, 8, fixed.shape[1])
+        return x.reshape(self.m.size, 8, columns)
 
     # -- evaluation ----------------------------------------------------------
     def samples(self, coef: np.ndarray) -> np.ndarray:
@@ -260,28 +286,43 @@ class PiecewiseFactor:
         """
         n = int(self.knot_index[-1])
         k = coef.shape[2]
+        # One matrix product per table and interval, of the shape a single plan of that
+        # table makes: BLAS picks its kernels (and their rounding) by shape, so a table's
+        # rows come out bit for bit the same alone or in a batch of any size.
+        width = self.problem.knots.n_joints
+        if k % width:
+            width = k
+        tables = k // width
+
+        def per_table(a: np.ndarray) -> np.ndarray:
+            """(..., rows, K) as (tables, ..., rows, width), a view."""
+            shaped = a.reshape(a.shape[:-1] + (tables, width))
+            return np.moveaxis(shaped, -2, 0)
+
         out = np.empty((n + 1, k))
         lengths = np.unique(self.m)
         if lengths.size == 1 and lengths[0] <= EVAL_CHUNK:
             # equal spacing: the grid is an (I, M) block and one basis serves every interval
             length = int(lengths[0])
-            np.matmul(_basis(np.arange(length), length)[None], coef,
-                      out=out[:n].reshape(self.m.size, length, k))
+            np.matmul(_basis(np.arange(length), length), per_table(coef),
+                      out=per_table(out[:n].reshape(self.m.size, length, k)))
         else:
             for length in lengths:
                 which = np.flatnonzero(self.m == length)
+                part = per_table(coef[which])
                 # a long interval is evaluated in chunks so the basis stays small
                 for lo in range(0, int(length), EVAL_CHUNK):
                     local = np.arange(lo, min(lo + EVAL_CHUNK, int(length)))
-                    block = np.matmul(_basis(local, int(length))[None], coef[which])  # (I, chunk, K)
+                    basis = _basis(local, int(length))
                     if which.size == 1:
                         start = int(self.knot_index[which[0]]) + lo
-                        out[start:start + local.size] = block[0]
+                        np.matmul(basis, part, out=per_table(out[start:start + local.size][None]))
                     else:
                         rows = self.knot_index[which][:, None] + local[None, :]
+                        block = np.moveaxis(np.matmul(basis, part), 0, -2)  # (I, chunk, tables, width)
                         out[rows.ravel()] = block.reshape(-1, k)
         last = _basis(np.array([self.m[-1]]), int(self.m[-1]))
-        out[n] = last[0] @ coef[-1]
+        np.matmul(last, per_table(coef[-1]), out=per_table(out[n:]))
         return out
 
     def solve(self, fixed: np.ndarray) -> np.ndarray:
@@ -332,22 +373,68 @@ class PiecewiseFactor:
         return 0.5 * (hess + hess.T), gradient(base)
 
 
+_LAPACK = None
+
+
+def _lapack():
+    """scipy's LAPACK wrappers (``dgbtrf``, ``dgbtrs``: the banded path).
+
+    Loaded straight from their extension module when possible: ``import
+    scipy.linalg`` takes about 0.2 s (its array-API layer star-imports numpy,
+    which drags in numpy.f2py), an eighth of a whole ``minjerk plan`` of
+    10^6 samples, while the module with the wrappers needs only numpy.
+    Anything unexpected falls back to the ordinary import.
+    """
+    global _LAPACK
+    if _LAPACK is None:
+        try:
+            _LAPACK = _load_flapack()
+        except (ImportError, OSError, AttributeError, TypeError, StopIteration):
+            from scipy.linalg import lapack
+
+            _LAPACK = lapack
+    return _LAPACK
+
+
+def _load_flapack():
+    import sys
+    from importlib.machinery import EXTENSION_SUFFIXES
+    from importlib.util import find_spec, module_from_spec, spec_from_file_location
+    from pathlib import Path
+
+    name = "scipy.linalg._flapack"
+    if name in sys.modules:
+        return sys.modules[name]
+    root = find_spec("scipy")
+    if root is None or not root.submodule_search_locations:
+        raise ImportError("scipy")
+    folder = Path(next(iter(root.submodule_search_locations))) / "linalg"
+    path = next(folder / f"_flapack{suffix}" for suffix in EXTENSION_SUFFIXES if (folder / f"_flapack{suffix}").is_file())
+    spec = spec_from_file_location(name, path)
+    module = module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for routine in ("dgbtrf", "dgbtrs"):
+        getattr(module, routine)
+    return module
+
+
 def _basis(local: np.ndarray, length: int) -> np.ndarray:
     """Basis of a kernel piece at sample offsets ``local``: shape (len, 8).
 
     Powers by running products, not ``pow``: the cost per sample is the same
-    for an interval of ten samples or ten million.
+    for an interval of ten samples or ten million.  Built as the transpose
+    of an (8, len) array, so every operation writes a contiguous row.
     """
-    out = np.empty((local.size, 8))
-    x = out[:, 1]
+    out = np.empty((8, local.size))
+    x = out[1]
     np.multiply(local, 2.0 / length, out=x)
     x -= 1.0
-    out[:, 0] = 1.0
+    out[0] = 1.0
     for r in range(2, 6):
-        np.multiply(out[:, r - 1], x, out=out[:, r])
-    out[:, 6] = 1.0 - 2.0 * (local & 1)
-    np.multiply(out[:, 6], x, out=out[:, 7])
-    return out
+        np.multiply(out[r - 1], x, out=out[r])
+    out[6] = 1.0 - 2.0 * (local & 1)
+    np.multiply(out[6], x, out=out[7])
+    return out.T
 
 
 def check_constraints(problem: Problem, samples: np.ndarray, fixed: np.ndarray, what: str) -> float:

@@ -1,15 +1,75 @@
 """Plain-text tables (CSV and Markdown) of report rows, for ``sweep`` and ``compare``.
 
 A table is a list of column names and a list of rows (one value per column);
-numbers are written in full precision in CSV and compactly in Markdown.
+numbers are written in full precision in CSV and compactly in Markdown.  A
+NaN or an infinity is refused (:class:`~minjerk_cli.errors.NumericalError`,
+naming the destination, the row and the column), never written as text a
+reader would take for a number.  :func:`printable` makes any text safe to put
+in a terminal table or a one-line message.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import math
 from collections.abc import Sequence
 from typing import Any
+
+from minjerk_cli.errors import NumericalError
+
+__all__ = ["check_finite", "compact", "printable", "to_csv", "to_markdown"]
+
+
+def printable(text: Any, limit: int | None = None) -> str:
+    """``text`` as one terminal-safe line: whitespace runs become one space, unprintable characters escapes.
+
+    An escape sequence (``\\x1b[31m``), a bell or a bidi override in a knot
+    file's name or a path shows as its ``repr`` escape instead of acting on
+    the terminal.  Beyond ``limit`` characters the middle is elided.
+
+    Examples
+    --------
+    >>> printable("red \\x1b[31mtext\\nnext")
+    'red \\\\x1b[31mtext next'
+    >>> printable("x" * 50, limit=11)
+    'xxxxx…xxxxx'
+    """
+    text = str(text)
+    if limit is not None and len(text) > 4 * limit:
+        # escaping only lengthens: cut first so a huge text costs O(limit)
+        text = text[: 2 * limit] + "…" + text[-2 * limit:]
+    if not text.isprintable():
+        text = " ".join(text.split()) if any(c in text for c in "\n\r\t\v\f") else text
+        text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    if limit is not None and len(text) > limit:
+        keep = (limit - 1) // 2
+        text = f"{text[:keep]}…{text[len(text) - (limit - 1 - keep):]}"
+    return text
+
+
+def check_finite(columns: Sequence[str], rows: Sequence[Sequence[Any]], destination: str | None = None) -> None:
+    """Refuse a table holding a NaN or an infinity, naming the row and column.
+
+    Raises
+    ------
+    NumericalError
+        ``destination: row 3 (joint j1), column cost is inf`` (exit status 3).
+    """
+    for r, row in enumerate(rows):
+        for c, value in enumerate(row):
+            if value is None or isinstance(value, (bool, str)):
+                continue
+            try:
+                number = float(value)
+            except (TypeError, ValueError, OverflowError):
+                continue
+            if not math.isfinite(number):
+                kind = "nan" if number != number else ("inf" if number > 0 else "-inf")
+                label = next((f" ({printable(v, 40)})" for v in row if isinstance(v, str)), "")
+                column = printable(columns[c], 60) if c < len(columns) else str(c + 1)
+                where = f"row {r + 1}{label}, column {column} is {kind}"
+                raise NumericalError(f"{destination}: {where}" if destination else where)
 
 
 def _cell(value: Any, precise: bool) -> str:
@@ -18,8 +78,6 @@ def _cell(value: Any, precise: bool) -> str:
     if isinstance(value, bool):
         return str(value).lower()
     if isinstance(value, float):
-        if value != value:
-            return ""
         return repr(value) if precise else compact(value)
     return str(value)
 
@@ -34,8 +92,15 @@ def compact(value: float, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
-def to_csv(columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """CSV text with a header row; floats round-trip exactly."""
+def to_csv(columns: Sequence[str], rows: Sequence[Sequence[Any]], destination: str | None = None) -> str:
+    """CSV text with a header row; floats round-trip exactly.
+
+    Raises
+    ------
+    NumericalError
+        A NaN or an infinity in ``rows`` (see :func:`check_finite`); no text is made.
+    """
+    check_finite(columns, rows, destination)
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)
@@ -44,12 +109,20 @@ def to_csv(columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return buf.getvalue()
 
 
-def to_markdown(columns: Sequence[str], rows: Sequence[Sequence[Any]], right: Sequence[bool] | None = None) -> str:
-    """A GitHub Markdown table; ``right`` marks right-aligned (numeric) columns."""
+def to_markdown(columns: Sequence[str], rows: Sequence[Sequence[Any]], right: Sequence[bool] | None = None,
+                destination: str | None = None) -> str:
+    """A GitHub Markdown table; ``right`` marks right-aligned (numeric) columns.
+
+    Raises
+    ------
+    NumericalError
+        A NaN or an infinity in ``rows`` (see :func:`check_finite`).
+    """
+    check_finite(columns, rows, destination)
     right = right if right is not None else [i > 0 for i in range(len(columns))]
-    esc = [str(c).replace("|", "\\|") for c in columns]
+    esc = [printable(c).replace("|", "\\|") for c in columns]
     lines = ["| " + " | ".join(esc) + " |",
              "|" + "|".join("---:" if r else ":---" for r in right) + "|"]
     for row in rows:
-        lines.append("| " + " | ".join(_cell(v, precise=False).replace("|", "\\|") for v in row) + " |")
+        lines.append("| " + " | ".join(printable(_cell(v, precise=False)).replace("|", "\\|") for v in row) + " |")
     return "\n".join(lines) + "\n"

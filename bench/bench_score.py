@@ -1,0 +1,119 @@
+#!/usr/bin/env python
+"""Benchmark the scoring of a trajectory against the exact solve of the same problem.
+
+The problem: 1000 s at 1 kHz with a knot every second (1001 knots, N = 10^6),
+6 joints, knot values uniform in [-90, 90] deg (seed ``--seed``), built with
+``mj.Knots(times=np.arange(1001.0), values=..., sample_period=0.001)``.
+
+In one process, after a warm-up, each of ``--repeats`` rounds times, one
+after the other:
+
+* solve: ``Problem.from_knots`` + ``solvers.exact.solve``;
+* score: ``metrics.score_samples(result.problem, result.samples)``: Eq. (19)
+  differences, Eq. (20) cost, controller cost, zig-zag, peaks and their
+  times, knot errors, position range, limit checks (the problem's own, not
+  yet cached sample times included);
+* the library's path: ``metrics.differences`` (three (N+1, 6) arrays kept for
+  the trajectory) then ``metrics.score`` with them;
+* for reference, the previous whole-array implementation of the same figures
+  (``bench/_reference_score.py``), and that its figures agree with the
+  current ones (peaks and their times exactly, costs to 1e-9).
+
+The ratios are medians of the per-round ratios.
+
+Quick run:  python bench/bench_score.py --repeats 5 --no-reference
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import fmt_s, median, print_machine, table  # noqa: E402
+
+TARGET_RATIO = 2.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--seconds", type=int, default=1000, help="duration [s] at 1 kHz, a knot every second")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--no-reference", dest="reference", action="store_false",
+                    help="skip the previous implementation (it takes about a second a round)")
+    args = ap.parse_args()
+
+    import numpy as np
+
+    import minjerk_cli as mj
+    from minjerk_cli import metrics
+    from minjerk_cli.config import defaults
+    from minjerk_cli.problem import Problem
+    from minjerk_cli.solvers import exact
+
+    n = args.seconds * 1000
+    print(f"## Scoring vs the exact solve, {n + 1:,} samples x 6 joints\n")
+    print("Command: `python bench/bench_score.py " + " ".join(sys.argv[1:]) + "`\n")
+    print_machine()
+    rng = np.random.default_rng(args.seed)
+    knots = mj.Knots(times=np.arange(args.seconds + 1.0), values=rng.uniform(-90, 90, (args.seconds + 1, 6)),
+                     sample_period=0.001)
+    config = defaults()
+    for _ in range(2):  # imports, BLAS threads, the allocator's first big arrays
+        result = exact.solve(Problem.from_knots(knots), config)
+        metrics.score(result, metrics.differences(result.samples, result.problem.h))
+        metrics.score_samples(result.problem, result.samples)
+    import _reference_score as reference
+
+    times = {"solve": [], "score": [], "path": [], "reference": []}
+    for _ in range(args.repeats):
+        result = None
+        t0 = time.perf_counter()
+        result = exact.solve(Problem.from_knots(knots), config)
+        t1 = time.perf_counter()
+        metrics.score_samples(result.problem, result.samples)
+        t2 = time.perf_counter()
+        metrics.score(result, metrics.differences(result.samples, result.problem.h))
+        t3 = time.perf_counter()
+        if args.reference:
+            old = reference.score_samples(result.problem, result.samples)
+            times["reference"].append(time.perf_counter() - t3)
+        times["solve"].append(t1 - t0)
+        times["score"].append(t2 - t1)
+        times["path"].append(t3 - t2)
+    solve = times["solve"]
+
+    def ratio(name):
+        return median([a / b for a, b in zip(times[name], solve, strict=True)])
+
+    rows = [
+        ["exact solve (`Problem.from_knots` + `exact.solve`)", fmt_s(median(solve)), fmt_s(min(solve)), "1"],
+        ["`metrics.score_samples(problem, samples)`", fmt_s(median(times["score"])), fmt_s(min(times["score"])),
+         f"{ratio('score'):.2f}"],
+        ["`metrics.differences` + `metrics.score` (what `plan` runs)", fmt_s(median(times["path"])),
+         fmt_s(min(times["path"])), f"{ratio('path'):.2f}"],
+    ]
+    if args.reference:
+        rows.append(["reference: the previous whole-array scoring (`bench/_reference_score.py`)",
+                     fmt_s(median(times["reference"])), fmt_s(min(times["reference"])), f"{ratio('reference'):.2f}"])
+        new = metrics.score_samples(result.problem, result.samples)
+        same = all(np.array_equal(new.peak[q], old["peak"][q][0]) and np.array_equal(new.peak_time[q], old["peak"][q][1])
+                   for q in new.peak)
+        same &= np.array_equal(new.position_max, old["position_max"]) and np.array_equal(new.position_min, old["position_min"])
+        rel = max(float(np.max(np.abs(getattr(new, f) - old[f]) / np.abs(old[f])))
+                  for f in ("cost", "cost_controller", "peak_jerk_controller", "zigzag_max"))
+    print(table(["call", "median", "min", "× solve (median of rounds)"], rows))
+    print()
+    r = ratio("score")
+    if args.reference:
+        print(f"- current vs previous: peaks, their times and the position range {'identical' if same else 'DIFFER'}; "
+              f"costs, controller peak and zig-zag within {rel:.1e} (relative)")
+    print(f"- {args.repeats} rounds; target: score_samples at most {TARGET_RATIO:g}x the solve: "
+          f"{'met' if r <= TARGET_RATIO else 'NOT met'} ({r:.2f}x)")
+
+
+if __name__ == "__main__":
+    main()
