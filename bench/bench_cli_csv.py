@@ -96,7 +96,7 @@ def stages(knots: str, outdir: str) -> None:
     stage("import numpy", lambda: __import__("numpy"))
     stage("import polars", lambda: __import__("polars"))
     stage("import the CLI (typer app, minjerk_cli.cli)", lambda: __import__("minjerk_cli.cli"))
-    stage("import scipy.linalg (the exact solver's LAPACK)", lambda: __import__("scipy.linalg"))
+    stage("for comparison: import scipy.linalg (the exact solver no longer needs it)", lambda: __import__("scipy.linalg"))
     from minjerk_cli import metrics
     from minjerk_cli.api import plan
     from minjerk_cli.assess import assess

@@ -151,6 +151,14 @@ def check(traj: Trajectory, criteria: Criteria) -> list[Failure]:
     table = traj.knots
     units = table.units or "units"
     cost = score.cost_controller if criteria.cost_kind == "controller" else score.cost
+    for name, figure in (("knot error", score.knot_error_max), ("jerk cost", cost)):
+        bad = np.flatnonzero(~np.isfinite(figure))
+        if bad.size:
+            from minjerk_cli.errors import NumericalError
+
+            raise NumericalError(f"{traj.result.diagnostics.details.get('source', table.source)}: the {name} of joint "
+                                 f"{table.joints[int(bad[0])]} overflows double precision; the check cannot be "
+                                 "decided (rescale the units)")
     label = "controller jerk cost" if criteria.cost_kind == "controller" else "jerk cost (Eq. 20)"
     out = []
     for j, name in enumerate(table.joints):

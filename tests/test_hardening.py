@@ -454,8 +454,6 @@ def test_plan_of_huge_knots_on_a_tiny_grid_is_finite_or_exit_3(tmp_path, h, solv
         assert not out.exists()
 
 
-@pytest.mark.xfail(reason="plan --out - writes the samples (finite) and prints the table without checking its "
-                          "figures: an infinite cost shows as 'inf' (cli/plan.py plan_file/plan_command)", strict=True)
 def test_plan_to_stdout_of_huge_knots_never_shows_non_finite_figures(tmp_path):
     r = invoke(["plan", _huge_knots(tmp_path, 1e-20), "--solver", "quintic", "--out", "-"])
     if r.exit_code == 3:
@@ -833,9 +831,7 @@ ESCAPES = "name: \"red \\e[31mALERT\\e[0m \\a [bold]x[/bold]\"\nunits: \"deg\\e[
     ["sweep", "K", "--solver", "soft", "--set-range", "soft.knot_weight=1,2", "--out", "s", "--no-plots"],
     ["report", "T", "--knots", "K"],
     ["plan", "K", "--out", "E", "--solver", "exact", "--no-plots"],
-    pytest.param(["plan", "K", "--out", "o", "--no-plots"], marks=pytest.mark.xfail(
-        reason="plan_command prints the knot file's name and units raw in the table title and caption "
-               "(cli/plan.py plan_command, cli/common.py metrics_table)", strict=True)),
+    ["plan", "K", "--out", "o", "--no-plots"],
 ], ids=["compare", "compare-markdown", "sweep", "report", "plan-error", "plan-table"])
 def test_escape_sequences_from_a_knot_file_never_reach_the_terminal(tmp_path, command):
     knots = write(tmp_path / "k.yaml", ESCAPES)
@@ -887,16 +883,12 @@ def test_numerical_exit_3_messages_name_the_file(tmp_path):
     assert not (tmp_path / "o").exists() and not (tmp_path / "s").exists()
 
 
-@pytest.mark.xfail(reason="click prints usage errors as four lines (Usage/Try/blank/Error) instead of one "
-                          "'minjerk: error:' line (cli/__init__.py main, cli/app.py)", strict=True)
 @pytest.mark.parametrize("args", [["plan", "--bogus", "k.yaml"], ["plan"], ["resample", "t.csv", "--period", "abc"]],
                          ids=["unknown-option", "missing-argument", "bad-number"])
 def test_usage_errors_are_one_line(tmp_path, args):
     assert_one_error(run(args, tmp_path), 2)
 
 
-@pytest.mark.xfail(reason="check prints an overflowing cost as 'inf' in its FAIL line instead of exit 3 naming "
-                          "the file (cli/check.py)", strict=True)
 def test_check_never_prints_non_finite_figures(tmp_path, traj_csv):
     lines = traj_csv.read_text().splitlines()
     scaled = [lines[0]] + [",".join(c if i == 0 else repr(float(c) * 1e300) for i, c in enumerate(line.split(",")))

@@ -234,6 +234,9 @@ def metrics_table(title: str, score, joints: Sequence[str], units: str, violatio
     from rich.markup import escape
     from rich.table import Table
 
+    from minjerk_cli.output.tables import printable
+
+    title, units = printable(title), printable(units or "")
     unit = units or "units"
     continuous = score.cost_continuous is not None
     caption = ("ctrl cost = 1/2 sum (Δ³θ/h³)² h, the jerk a controller executes through the samples; "

@@ -80,6 +80,9 @@ def plan_file(knots: Path, options: PlanOptions, outdir: Path | None, progress=N
                 output_period=options.output_period, fit_duration=options.fit_duration,
                 retime=options.retime, weight=options.weight, progress=progress, knots_file=str(knots))
     if outdir is None:
+        from minjerk_cli.output.files import to_json
+
+        to_json(traj.report(), source="<stdout>")  # a non-finite figure fails before anything is written
         write_stream(traj, sys.stdout, ros=options.ros, derivatives=options.derivatives, ros_scale=options.ros_scale)
         sys.stdout.flush()
     else:
