@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 from scipy.interpolate import make_interp_spline
 
 import minjerk_cli.core.retime as retime_module
-from minjerk_cli.errors import InputError
 from minjerk_cli.core.retime import RetimeOutcome, jerk_cost_gradient, retime, snap_to_grid
+from minjerk_cli.errors import InputError
 
 PUMA_VALUES = np.array([
     [10, 15, 45, 5, 10, 6], [60, 25, 180, 20, 30, 40], [75, 30, 200, 60, -40, 80],

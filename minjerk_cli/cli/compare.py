@@ -88,7 +88,14 @@ def compare_command(
 
 
 def _rich_table(result, out: Path | None):
+    """Two tables of at most eight short columns, so 80 columns show every number whole.
+
+    The first is the paper's Table 2 (Eq. 20 costs, the decrease, the paper's
+    mixed metric); the second what a robot sees: each method's controller jerk
+    cost and knot error, and how far the baseline is from Eq. 20's constraints.
+    """
     from rich import box
+    from rich.console import Group
     from rich.markup import escape as markup
     from rich.table import Table
 
@@ -98,27 +105,9 @@ def _rich_table(result, out: Path | None):
         return markup(printable(text))
 
     base, judged = result.baseline, result.solver
-    others = [m for m in result.methods if m not in (base, judged)]
+    methods = [base, judged, *[m for m in result.methods if m not in (base, judged)]]
     unit = result.knots.units or "units"
     where = f" -> {out}" if out is not None else ""
-    t = Table(
-        title=escape(f"{result.knots.name}: {judged} vs {base}, h = {result.knots.sample_period:g} s{where}"),
-        title_justify="left", box=box.SIMPLE_HEAD, caption_justify="left",
-        caption=escape(f"cost: every method sampled on the grid, 1/2 sum (jerk^2) h [{unit}²/s⁵]. "
-                       f"paper metric: {base} by its continuous 1/2 ∫ jerk² dt, {judged} by the grid sum "
-                       f"(the mixture of the paper's Table 2). knot max [{unit}]. Eq. 20 max |g|: how far the "
-                       f"{base}'s samples are from the discrete problem's constraints (rest samples 1, 2, N-2, "
-                       f"N-1 and the knots) [{unit}]."),
-    )
-    t.add_column("joint")
-    for m in (base, judged, *others):
-        t.add_column(escape(m), justify="right")
-    t.add_column("decrease %", justify="right")
-    t.add_column(escape(f"{base} ∫"), justify="right")
-    t.add_column("decrease % (paper metric)", justify="right")
-    for m in (base, judged):
-        t.add_column(escape(f"knot max {m}"), justify="right")
-    t.add_column(escape(f"Eq. 20 max |g| {base}"), justify="right")
 
     def pct(v: float | None) -> str:
         return "-" if v is None else f"{v:.1f}"
@@ -126,12 +115,36 @@ def _rich_table(result, out: Path | None):
     def num(v: float | None) -> str:
         return "-" if v is None else fmt(v)
 
-    for row in [*result.rows, {"joint": "average", **result.average}]:
-        cells = [escape(row["joint"])]
-        cells += [num(row[m]["cost"]) for m in (base, judged, *others)]
-        cells += [pct(row["decrease_percent"]), num(row[base]["cost_continuous"]),
-                  pct(row["decrease_percent_paper_metric"])]
-        cells += [num(row[m]["knot_error_max"]) for m in (base, judged)]
-        cells.append(num(row[base]["discrete_constraint_error_max"]))
-        t.add_row(*cells, end_section=row is result.rows[-1])
-    return t
+    rows = [*result.rows, {"joint": "average", **result.average}]
+    paper = Table(
+        title=escape(f"{result.knots.name}: {judged} vs {base}, h={result.knots.sample_period:g}s{where}"),
+        title_justify="left", box=box.SIMPLE_HEAD, caption_justify="left", pad_edge=False,
+        caption=escape(f"Eq. 20 cost of every method on the grid, 1/2 sum (jerk^2) h [{unit}²/s⁵]; decr = "
+                       f"decrease from {base}; paper = {base} by its ∫ jerk², {judged} by Eq. 20 (the mixture "
+                       "of the paper's Table 2)"),
+    )
+    paper.add_column("joint", no_wrap=True)
+    for m in methods:
+        paper.add_column(escape(m[:9]), justify="right", no_wrap=True)
+    for head in ("decr %", f"{base[:5]} ∫", "paper %"):
+        paper.add_column(escape(head), justify="right", no_wrap=True)
+    robot = Table(
+        title="what the controller executes", title_justify="left", box=box.SIMPLE_HEAD, caption_justify="left",
+        pad_edge=False,
+        caption=escape(f"ctrl = 1/2 sum (Δ³θ/h³)² h over the samples [{unit}²/s⁵]; knot = {judged}'s largest knot "
+                       f"error [{unit}]; |g| = how far the {base}'s samples are from Eq. 20's constraints [{unit}]"),
+    )
+    robot.add_column("joint", no_wrap=True)
+    for m in methods:
+        robot.add_column("ctrl\n" + escape(m[:9]), justify="right", no_wrap=True)
+    robot.add_column("knot\n" + escape(judged[:9]), justify="right", no_wrap=True)
+    robot.add_column("|g|\n" + escape(base[:9]), justify="right", no_wrap=True)
+    for row in rows:
+        last = row is result.rows[-1]
+        paper.add_row(escape(row["joint"][:12]), *[num(row[m]["cost"]) for m in methods],
+                      pct(row["decrease_percent"]), num(row[base]["cost_continuous"]),
+                      pct(row["decrease_percent_paper_metric"]), end_section=last)
+        robot.add_row(escape(row["joint"][:12]), *[num(row[m]["cost_controller"]) for m in methods],
+                      num(row[judged]["knot_error_max"]), num(row[base]["discrete_constraint_error_max"]),
+                      end_section=last)
+    return Group(paper, robot)
