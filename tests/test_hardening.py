@@ -912,3 +912,16 @@ def test_a_bug_is_one_line_unless_the_traceback_is_asked_for(tmp_path, monkeypat
     r = invoke(["plan", PUMA, "--out", tmp_path / "o"])
     assert isinstance(r.exception, TypeError)
     assert not (tmp_path / "o").exists()
+
+
+def test_reliability_doc_names_only_tests_that_exist():
+    """docs/reliability.md and the tests that hold its guarantees name each other both ways."""
+    root = Path(__file__).resolve().parents[1]
+    doc = (root / "docs" / "reliability.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"`(test_\w+)", doc))
+    defined = set()
+    for name in ("test_hardening.py", "test_fuzz.py"):
+        defined |= set(re.findall(r"^def (test_\w+)", (root / "tests" / name).read_text(encoding="utf-8"), re.M))
+    assert named <= defined, sorted(named - defined)
+    missing = sorted(defined - named - {"test_reliability_doc_names_only_tests_that_exist"})
+    assert not missing, missing
