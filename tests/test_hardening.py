@@ -257,14 +257,16 @@ def test_an_alias_of_a_large_list_gives_a_short_line(tmp_path):
 
 
 BASE_KNOTS = "joints: [a]\nsample_period: 0.1\nduration: 1.0\nknots: [[0], [1]]\n"
+#: Our depth limit, or newer libyaml's own one for flow nesting (PyYAML >= 6.0.4): one line either way.
+DEEP = r"(?:nested deeper than 64 levels|exceeded maximum nesting depth)"
 
 
 @pytest.mark.parametrize("text, pattern", [
     (BASE_KNOTS.replace("duration: 1.0", "duration: !!timestamp 45"), r"cannot read '45' as !!timestamp"),
     (BASE_KNOTS.replace("duration: 1.0", "duration: !!int abc"), r"cannot read 'abc' as !!int"),
     (BASE_KNOTS.replace("duration: 1.0", 'duration: !!float ""'), r"cannot read '' as !!float"),
-    (BASE_KNOTS + "x: " + "[" * 3000 + "]" * 3000 + "\n", r"nested deeper than 64 levels"),
-    (BASE_KNOTS + "x:\n" + "".join("  " * (i + 1) + "k:\n" for i in range(3000)), r"nested deeper than 64 levels"),
+    (BASE_KNOTS + "x: " + "[" * 3000 + "]" * 3000 + "\n", DEEP),
+    (BASE_KNOTS + "x:\n" + "".join("  " * (i + 1) + "k:\n" for i in range(3000)), DEEP),
     (BASE_KNOTS + "duration: 2.0\n", r"duplicate key 'duration' \(first on line 3\)"),
 ], ids=["timestamp", "int", "float", "deep-flow", "deep-block", "duplicate-key"])
 def test_bad_yaml_is_one_line(tmp_path, text, pattern):
@@ -280,7 +282,7 @@ def test_bad_yaml_is_one_line(tmp_path, text, pattern):
     ("!!timestamp 45", r"cannot read '45' as !!timestamp"),
     ("!!int abc", r"cannot read 'abc' as !!int"),
     ('!!float ""', r"cannot read '' as !!float"),
-    ("[" * 3000 + "]" * 3000, r"nested deeper than 64 levels"),
+    ("[" * 3000 + "]" * 3000, DEEP),
     ("{a: 1, a: 2}", r"duplicate key 'a'"),
 ], ids=["timestamp", "int", "float", "deep", "duplicate-key"])
 def test_bad_set_values_are_one_line(tmp_path, value, pattern):
