@@ -635,15 +635,18 @@ def _parse_limits(raw: Any, joints: tuple[str, ...], source: str) -> JointLimits
 # loaders
 
 
-def _read_text(path: Path) -> str:
+def read_text(path: Path, expected: str = "a knot file (.yaml, .yml or .csv)") -> str:
+    """A UTF-8 input file's text (a leading BOM dropped), or an InputError naming the file and the reason."""
     try:
-        return path.read_text(encoding="utf-8-sig")  # a spreadsheet's CSV may start with a BOM
+        return Path(path).read_text(encoding="utf-8-sig")  # a spreadsheet's CSV may start with a BOM
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, expected a knot file (.yaml, .yml or .csv)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read: {exc}") from None
+        raise InputError(f"{path}: is a directory, expected {expected}") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
 
 
 def parse_yaml(text: str, source: str) -> Any:
@@ -658,7 +661,7 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     from minjerk_cli.robot import is_joint_trajectory
 
     source = str(path)
-    doc = parse_yaml(_read_text(path), source)
+    doc = parse_yaml(read_text(path), source)
     if is_joint_trajectory(doc):
         return with_robot_limits(_load_ros(path, h_override, t_override, units_override), **described)
     if not isinstance(doc, dict):
@@ -786,7 +789,7 @@ def with_robot_limits(table: Knots, *, urdf: str | Path | None = None, joint_lim
 def _load_csv(path: Path, h_override: float | None, t_override: float | None,
               units_override: str | None, default_duration: float | None = None) -> Knots:
     source = str(path)
-    reader = csv.reader(_read_text(path).splitlines())
+    reader = csv.reader(read_text(path).splitlines())
     table = [row for row in reader if row and any(cell.strip() for cell in row)]
     if not table:
         raise InputError(f"{source}: empty CSV; expected a header of joint names and one row per knot")

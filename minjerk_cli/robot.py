@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import JointLimits
+from minjerk_cli.knots import JointLimits, read_text
 
 __all__ = [
     "DescribedJoint",
@@ -194,19 +194,6 @@ class DescribedJoint:
     jerk: float | None = None
 
 
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, expected a file") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc}") from None
-
-
 def _number(value: Any, source: str, where: str) -> float:
     """One finite float; numeric strings count, since PyYAML reads ``1e3`` as text."""
     if isinstance(value, bool) or value is None:
@@ -319,7 +306,7 @@ def read_urdf(path: str | Path) -> dict[str, DescribedJoint]:
     """
     path = Path(path)
     source = str(path)
-    text = _read_text(path)
+    text = read_text(path, "a file")
     if _DTD.search(text):
         raise InputError(f"{source}: the URDF contains a DOCTYPE or ENTITY declaration; these are refused "
                          "(entity expansion can exhaust memory) and a URDF never needs them; remove it")
@@ -450,7 +437,7 @@ def read_joint_limits(path: str | Path) -> dict[str, DescribedJoint]:
     """
     path = Path(path)
     source = str(path)
-    doc = _parse_yaml(_read_text(path), source)
+    doc = _parse_yaml(read_text(path, "a file"), source)
     if not isinstance(doc, dict) or "joint_limits" not in doc:
         raise InputError(f"{source}: expected a MoveIt joint_limits.yaml: a mapping with a joint_limits key")
     table = doc["joint_limits"]
@@ -759,7 +746,7 @@ def read_joint_trajectory(path: str | Path, *, units_override: str | None = None
     """
     path = Path(path)
     source = str(path)
-    doc = _parse_yaml(_one_message(_read_text(path), source), source)
+    doc = _parse_yaml(_one_message(read_text(path, "a file"), source), source)
     if not is_joint_trajectory(doc):
         raise InputError(f"{source}: expected a JointTrajectory: a mapping with joint_names and points")
     unknown = [k for k in doc if k not in _TRAJECTORY_KEYS]
