@@ -13,11 +13,16 @@ after the other:
   differences, Eq. (20) cost, controller cost, zig-zag, peaks and their
   times, knot errors, position range, limit checks (the problem's own, not
   yet cached sample times included);
-* the library's path: ``metrics.differences`` (three (N+1, 6) arrays kept for
-  the trajectory) then ``metrics.score`` with them;
+* ``metrics.differences``: the three (N+1, 6) arrays of Eq. (19), which
+  ``mj.plan`` computes only when they are asked for (CSV derivative
+  columns, plots), since the score computes the same values tile by tile;
 * for reference, the previous whole-array implementation of the same figures
-  (``bench/_reference_score.py``), and that its figures agree with the
-  current ones (peaks and their times exactly, costs to 1e-9).
+  (``bench/_reference_score.py``, with the three- and five-point stencils of
+  Eq. (19) as written rather than the cascade of first differences).
+
+After the rounds it checks that the peaks and their times equal those of the
+whole arrays of ``metrics.differences`` bit for bit, and how far the
+previous implementation's figures are from the current ones.
 
 The ratios are medians of the per-round ratios.
 
@@ -35,6 +40,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import fmt_s, median, print_machine, table  # noqa: E402
 
 TARGET_RATIO = 2.0
+
+
+def _first_peak_row(values):
+    """The row of the largest |value| per column, the maximum on a tie (as the score reports it)."""
+    import numpy as np
+
+    neg = -values.min(axis=0) > values.max(axis=0)
+    return np.where(neg, values.argmin(axis=0), values.argmax(axis=0))
 
 
 def main() -> None:
@@ -64,7 +77,7 @@ def main() -> None:
     config = defaults()
     for _ in range(2):  # imports, BLAS threads, the allocator's first big arrays
         result = exact.solve(Problem.from_knots(knots), config)
-        metrics.score(result, metrics.differences(result.samples, result.problem.h))
+        metrics.differences(result.samples, result.problem.h)
         metrics.score_samples(result.problem, result.samples)
     import _reference_score as reference
 
@@ -76,7 +89,7 @@ def main() -> None:
         t1 = time.perf_counter()
         metrics.score_samples(result.problem, result.samples)
         t2 = time.perf_counter()
-        metrics.score(result, metrics.differences(result.samples, result.problem.h))
+        metrics.differences(result.samples, result.problem.h)
         t3 = time.perf_counter()
         if args.reference:
             old = reference.score_samples(result.problem, result.samples)
@@ -93,24 +106,33 @@ def main() -> None:
         ["exact solve (`Problem.from_knots` + `exact.solve`)", fmt_s(median(solve)), fmt_s(min(solve)), "1"],
         ["`metrics.score_samples(problem, samples)`", fmt_s(median(times["score"])), fmt_s(min(times["score"])),
          f"{ratio('score'):.2f}"],
-        ["`metrics.differences` + `metrics.score` (what `plan` runs)", fmt_s(median(times["path"])),
+        ["`metrics.differences` (Eq. 19 arrays, made when asked for)", fmt_s(median(times["path"])),
          fmt_s(min(times["path"])), f"{ratio('path'):.2f}"],
     ]
     if args.reference:
         rows.append(["reference: the previous whole-array scoring (`bench/_reference_score.py`)",
                      fmt_s(median(times["reference"])), fmt_s(min(times["reference"])), f"{ratio('reference'):.2f}"])
-        new = metrics.score_samples(result.problem, result.samples)
-        same = all(np.array_equal(new.peak[q], old["peak"][q][0]) and np.array_equal(new.peak_time[q], old["peak"][q][1])
-                   for q in new.peak)
-        same &= np.array_equal(new.position_max, old["position_max"]) and np.array_equal(new.position_min, old["position_min"])
-        rel = max(float(np.max(np.abs(getattr(new, f) - old[f]) / np.abs(old[f])))
-                  for f in ("cost", "cost_controller", "peak_jerk_controller", "zigzag_max"))
+        ref = {f: old[f] for f in ("cost", "cost_controller", "peak_jerk_controller", "zigzag_max")}
+        ref.update({f"peak {q}": old["peak"][q][0] for q in old["peak"]})
+    new = metrics.score_samples(result.problem, result.samples)
+    whole = metrics.differences(result.samples, result.problem.h)
+    same = all(np.array_equal(new.peak[q], np.abs(d).max(axis=0))
+               and np.array_equal(new.peak_time[q], result.problem.times[_first_peak_row(d)]) for q, d in whole.items())
+    same &= (np.array_equal(new.position_max, result.samples.max(axis=0))
+             and np.array_equal(new.position_min, result.samples.min(axis=0)))
+    if args.reference:
+        got = {f: getattr(new, f) for f in ("cost", "cost_controller", "peak_jerk_controller", "zigzag_max")}
+        got.update({f"peak {q}": new.peak[q] for q in new.peak})
+        rel = {f: float(np.max(np.abs(got[f] - ref[f]) / np.abs(ref[f]))) for f in ref}
     print(table(["call", "median", "min", "× solve (median of rounds)"], rows))
     print()
     r = ratio("score")
+    print(f"- peaks, their times and the position range vs the whole arrays of `metrics.differences`: "
+          f"{'identical' if same else 'DIFFER'}")
     if args.reference:
-        print(f"- current vs previous: peaks, their times and the position range {'identical' if same else 'DIFFER'}; "
-              f"costs, controller peak and zig-zag within {rel:.1e} (relative)")
+        worst = max(rel, key=rel.get)
+        print(f"- current vs previous implementation: costs, controller peak, zig-zag and peaks within "
+              f"{rel[worst]:.1e} (relative; largest: {worst})")
     print(f"- {args.repeats} rounds; target: score_samples at most {TARGET_RATIO:g}x the solve: "
           f"{'met' if r <= TARGET_RATIO else 'NOT met'} ({r:.2f}x)")
 

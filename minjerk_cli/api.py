@@ -103,7 +103,9 @@ class Trajectory:
     score : metrics.Score
         Per-joint figures (cost, controller cost, knot errors, peaks, violations).
     derivatives : dict of str -> ndarray (N+1, K)
-        Velocity, acceleration and jerk at the samples.
+        Velocity, acceleration and jerk at the samples [units/s^k]: from
+        the continuous form where there is one, else the differences of
+        Eq. (19), computed on first use (the score does not need them).
     config : dict
         The validated configuration the method ran with.
     output : Resampled or None
@@ -121,7 +123,6 @@ class Trajectory:
     method: str
     result: Result
     score: metrics.Score
-    derivatives: dict[str, np.ndarray]
     config: dict
     output: Any = None
     output_violations: list = field(default_factory=list)
@@ -129,8 +130,18 @@ class Trajectory:
     knots_file: str | None = None
     batch: int | None = None
     retimed: RetimeInfo | None = None
+    #: The derivatives when known at construction (a continuous form's); else made by :attr:`derivatives`.
+    known_derivatives: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     # -- the data ---------------------------------------------------------
+    @property
+    def derivatives(self) -> dict[str, np.ndarray]:
+        """Velocity, acceleration and jerk at the samples, shape (N+1, K) each [units/s^k]."""
+        if self.known_derivatives is None:
+            with np.errstate(over="ignore", invalid="ignore"):
+                self.known_derivatives = metrics.differences(self.result.samples, self.result.problem.h)
+        return self.known_derivatives
+
     @property
     def problem(self) -> Problem:
         """The discrete problem (grid, knots, constraints)."""
@@ -218,9 +229,10 @@ class Trajectory:
                         diagnostics=self.result.diagnostics.take(cols, self.result.samples.shape[1]),
                         continuous=continuous,
                         knot_targets=None if self.result.knot_targets is None else self.result.knot_targets[:, cols])
+        known = self.known_derivatives
         return Trajectory(knots=problem.knots, method=self.method, result=result, score=self.score.take(cols),
-                          derivatives={k: v[:, cols] for k, v in self.derivatives.items()}, config=self.config,
-                          knots_file=self.knots_file)
+                          config=self.config, knots_file=self.knots_file,
+                          known_derivatives=None if known is None else {k: v[:, cols] for k, v in known.items()})
 
     @property
     def batch_score(self) -> metrics.Score:
@@ -353,10 +365,13 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
         raise NumericalError(f"{knots.source}: the {method} method produced non-finite samples "
                              "(values too large for double precision?)")
     with np.errstate(over="ignore", invalid="ignore"):
+        # a continuous form's derivatives are what the score's peaks come from; the differences
+        # of a discrete result the score computes tile by tile itself, bit for bit as the
+        # trajectory's derivatives will be when first asked for
         derivatives = (metrics.continuous_derivatives(result.continuous, problem.times)
-                       if result.continuous is not None else metrics.differences(result.samples, problem.h))
+                       if result.continuous is not None else None)
         score = metrics.score(result, derivatives)
-    return Trajectory(knots=knots, method=method, result=result, score=score, derivatives=derivatives,
+    return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=derivatives,
                       config=config, knots_file=knots_file, batch=None if values is None else values.shape[0])
 
 

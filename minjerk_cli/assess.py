@@ -102,10 +102,8 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
                     diagnostics=Diagnostics(method="scored from a trajectory CSV; derivatives by Eq. (19) differences",
                                             details={"source": source}))
     with np.errstate(over="ignore", invalid="ignore"):
-        derivatives = metrics.differences(samples, h)
-        score = metrics.score(result, derivatives)
-    return Trajectory(knots=table, method="csv", result=result, score=score, derivatives=derivatives, config={},
-                      knots_file=str(knots_path))
+        score = metrics.score(result)
+    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path))
 
 
 @dataclass(frozen=True)

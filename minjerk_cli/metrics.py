@@ -56,7 +56,28 @@ SCALING = {"velocity": 1, "acceleration": 2, "jerk": 3}
 TILE_ELEMENTS = 1 << 15
 #: Width of the lanes a tile is reduced over: numpy reduces axis 0 of an
 #: (N, 6) array about twenty times slower than of an (N/170, 1020) view of it.
-LANE_WIDTH = 1024
+LANE_WIDTH = 512
+#: Byte alignment of every array the sweep writes.  numpy's SIMD loops run about
+#: twice as fast into an output that starts on a cache line (64 bytes): on this
+#: project's 2-core Xeon, a subtract of two tiles takes 7 us into an aligned
+#: output and 13-15 us into one 16 or 48 bytes off.
+ALIGN = 64
+
+
+def _aligned_empty(shape: tuple[int, ...], dtype) -> np.ndarray:
+    """``np.empty(shape, dtype)`` whose first element starts on an :data:`ALIGN`-byte boundary."""
+    dtype = np.dtype(dtype)
+    size = int(np.prod(shape))
+    pad = ALIGN // dtype.itemsize
+    buf = np.empty(size + pad, dtype)
+    start = (-buf.ctypes.data % ALIGN) // dtype.itemsize
+    return buf[start:start + size].reshape(shape)
+
+
+def _aligned_count(count: int, width: int, itemsize: int) -> int:
+    """The least multiple of ``count`` rows of ``width`` items that spans whole :data:`ALIGN`-byte lines."""
+    per = ALIGN // np.gcd(ALIGN, width * itemsize)
+    return _ceil_div(count, per) * per
 
 _IDENTITY = {np.maximum: -np.inf, np.minimum: np.inf, np.add: 0.0}
 #: Figures reduced per tile besides the derivatives' extrema, and how.
@@ -87,26 +108,32 @@ def _ceil_div(a: int, b: int) -> int:
 class _Layout:
     """The work views of one tile shape, built once for every tile of that shape.
 
-    ``work`` holds three (rows + 5, cols) tiles: the derivatives (reduced
-    together as one stacked array), then the cascade of first differences
-    that gives the third and the sixth differences.  Index arguments are
-    relative to the tile: ``s_lo, s_cnt`` the stencils S_i, ``lo3, cnt3`` the
-    third differences, ``lo6, cnt6`` the sixth differences it contributes.
+    ``work`` holds five (rows + 5, cols) tiles T0..T4.  The cascade of first
+    differences of the tile's samples fills T0 (first), T1 (second) and T2
+    (third differences); Eq. (19) then reads off them: the velocity stencil
+    is the sum of two first differences (into T3), the acceleration stencil
+    *is* a second difference, and the jerk stencil S_i the sum of two third
+    differences (into T4).  T0 and T1 are reused for the squares and the
+    sixth differences.  Index arguments are relative to the tile: ``s_lo,
+    s_cnt`` the stencils S_i of the cost, ``lo3, cnt3`` the third
+    differences, ``lo6, cnt6`` the sixth differences the tile contributes.
     """
 
     def __init__(self, work: np.ndarray, group: int, r: int, kc: int, s_lo: int, s_cnt: int, lo3: int,
                  cnt3: int, lo6: int, cnt6: int):
         self.group = group
-        w0, w1, w2 = work[0, :, :kc], work[1, :, :kc], work[2, :, :kc]
-        self.v, self.a, self.j = w0[:r], w1[:r], w2[:r]
-        self.vaj = work[:, :r, :kc]
-        self.s_in, self.s_sq = self.j[s_lo:s_lo + s_cnt], w0[:s_cnt]
-        self.e1, self.e2, self.d3 = w1[:r + 5], w2[:r + 4], w0[:r + 3]
+        t0, t1, t2, t3, t4 = (work[i, :, :kc] for i in range(5))
+        # sample q of the tile is row q + 3 of its window: first differences e1[u] = theta[u+1] - theta[u]
+        self.e1, self.e2, self.d3 = t0[:r + 5], t1[:r + 4], t2[:r + 3]
+        self.v_a, self.v_b, self.v = self.e1[2:r + 2], self.e1[3:r + 3], t3[:r]
+        self.acc = self.e2[2:r + 2]
+        self.j_a, self.j_b, self.j = self.d3[1:r + 1], self.d3[2:r + 2], t4[:r]
+        self.vj = work[3:5, :r, :kc]  # velocity and jerk stencils, reduced together
+        self.s_in, self.s_sq = self.j[s_lo:s_lo + s_cnt], t0[:s_cnt]
         self.s_a, self.s_b = self.d3[s_lo + 1:s_lo + 1 + s_cnt], self.d3[s_lo + 2:s_lo + 2 + s_cnt]
-        self.s_sq_given = w2[:s_cnt]
-        self.d3_part, self.sq = self.d3[lo3:lo3 + cnt3], w1[:cnt3]
-        self.f0, self.f1, self.f2, self.d6 = self.d3[lo6:lo6 + cnt6 + 3], w1[:cnt6 + 2], w2[:cnt6 + 1], w1[:cnt6]
-        self.lanes = {name: self._lane_view(getattr(self, name)) for name in ("vaj", "s_sq", "s_sq_given", "sq", "d6")}
+        self.d3_part, self.sq = self.d3[lo3:lo3 + cnt3], t0[:cnt3]
+        self.f0, self.f1, self.f2, self.d6 = self.d3[lo6:lo6 + cnt6 + 3], t0[:cnt6 + 2], t1[:cnt6 + 1], t0[:cnt6]
+        self.lanes = {name: self._lane_view(getattr(self, name)) for name in ("vj", "acc", "s_sq", "sq", "d6")}
 
     def _lane_view(self, x: np.ndarray) -> np.ndarray | None:
         """``x`` with ``group`` rows per lane row, or None when its rows do not split evenly."""
@@ -150,14 +177,13 @@ class _Scan:
     def __init__(self, samples: np.ndarray, h: float, *, rest: bool = True,
                  derivatives: dict[str, np.ndarray] | None = None, figures: bool = True):
         n1, k = samples.shape
-        n = n1 - 1
         self.samples, self.h, self.k = samples, h, k
         dtype = samples.dtype if samples.dtype.kind == "f" else np.float64
         names = tuple(name for name, _ in DERIVATIVES)
         keep = not figures
         local = derivatives is None and figures
         if keep:
-            derivatives = {name: np.empty((n1, k), dtype) for name in names}
+            derivatives = {name: _aligned_empty((n1, k), dtype) for name in names}
         self.derivatives = derivatives
         c1, c2, c3 = 1.0 / (2.0 * h), 1.0 / h**2, 1.0 / (2.0 * h**3)
         # extrema of differences computed here are taken before the positive scale
@@ -165,7 +191,9 @@ class _Scan:
         self.scale = dict(zip(names, (c1, c2, c3) if local else (1.0, 1.0, 1.0), strict=True))
         # all columns in a tile when they are few (lanes across rows), else blocks of columns
         if k * 64 <= TILE_ELEMENTS:
-            cols, group = k, max(1, LANE_WIDTH // k)
+            # lanes of whole cache lines, so every tile and every lane row starts aligned
+            step = ALIGN // np.gcd(ALIGN, k * np.dtype(dtype).itemsize)
+            cols, group = k, max(1, LANE_WIDTH // k // step * step)
             rows = max(group, TILE_ELEMENTS // k // group * group)
             # balanced, so the last tile is no sliver
             rows = _ceil_div(_ceil_div(n1, _ceil_div(n1, rows)), group) * group
@@ -178,87 +206,93 @@ class _Scan:
         width = group * k if cols == k else k
         self.extreme = np.empty((tiles, 2, 3, width)) if figures else None  # [tile, max|min, derivative]
         self.figures = np.empty((tiles, len(_FIGURES), width)) if figures else None
-        self.count_d3 = self.count_d6 = 0
+        self.cols, self.group, self.rest, self.keep, self.local = cols, group, rest, keep, local
+        self.dtype, self.consts = dtype, (c1, c2, c3)
+        items = [(c0, t, r0) for c0 in range(0, k, cols) for t, r0 in enumerate(range(0, n1, rows))]
+        self.count_d3, self.count_d6 = self._sweep(items)
+
+    def _sweep(self, items: list[tuple[int, int, int]]) -> tuple[int, int]:
+        """Compute the tiles ``(first column, row tile, first row)``; the counts of third and sixth differences."""
+        samples, derivatives, k, rows, cols, group = self.samples, self.derivatives, self.k, self.rows, self.cols, self.group
+        n1 = samples.shape[0]
+        n = n1 - 1
+        keep, local = self.keep, self.local
+        c1, c2, c3 = self.consts
+        names = tuple(self.scale)
+        count_d3 = count_d6 = 0
         layouts: dict[tuple, _Layout] = {}
-        # three work tiles: the derivatives (reduced together), then third and sixth differences
-        work = np.empty((3, rows + 5, cols), dtype)
+        # five work tiles (see _Layout), each padded to whole cache lines so that all start aligned
+        work = _aligned_empty((5, _aligned_count(rows + 5, cols, self.dtype.itemsize), cols), self.dtype)
         # valid global indices: third differences j (Delta^3 theta_{j-3}), sixth m, stencils i
-        d3_range = (0, n + 4) if rest else (3, n + 1)
-        d6_range = (0, n + 1) if rest else (3, n - 2)
+        d3_range = (0, n + 4) if self.rest else (3, n + 1)
+        d6_range = (0, n + 1) if self.rest else (3, n - 2)
         sub, add, mul, big, small = np.subtract, np.add, np.multiply, np.maximum, np.minimum
-        for c0 in range(0, k, cols):
+        for c0, t, r0 in items:
             cs = slice(c0, min(k, c0 + cols))
             kc = cs.stop - c0
             ls = slice(None) if cols == k else cs
-            for t, r0 in enumerate(range(0, n1, rows)):
-                r1 = min(n1, r0 + rows)
-                r = r1 - r0
-                if r0 >= 3 and r1 + 3 <= n1:
-                    w = samples[r0 - 3:r1 + 3, cs]
-                else:  # the rest extension theta_{-3..-1} = theta_0, theta_{N+1..N+3} = theta_N
-                    w = samples[np.clip(np.arange(r0 - 3, r1 + 3), 0, n), cs]
-                p2, p1, mid, nx1, nx2 = w[1:r + 1], w[2:r + 2], w[3:r + 3], w[4:r + 4], w[5:r + 5]
-                if keep:  # Eq. (19), in the operation order the reports have always used
-                    tmp = work[0, :r, :kc]
-                    v, a, j = (derivatives[name][r0:r1, cs] for name in names)
-                    mul(sub(nx1, p1, v), c1, v)
-                    add(nx1, p1, a)
-                    a -= mul(mid, 2.0, tmp)
-                    a *= c2
-                    sub(nx2, p2, j)
-                    j += mul(sub(p1, nx1, tmp), 2.0, tmp)
-                    j *= c3
-                    continue
-                s_lo = max(1, r0) - r0  # stencils S_i, i = 1 .. N-1
-                s_cnt = max(0, min(n, r1) - r0 - s_lo)
-                lo3 = max(d3_range[0], r0) - r0
-                cnt3 = max(0, min(d3_range[1], r1 if r1 < n1 else r1 + 3) - r0 - lo3)
-                lo6 = max(d6_range[0], r0) - r0
-                cnt6 = max(0, min(d6_range[1], r1) - r0 - lo6)
-                key = (r, kc, s_lo, s_cnt, lo3, cnt3, lo6, cnt6)
-                lay = layouts.get(key)
-                if lay is None:  # every interior tile has the same shape: its views are built once
-                    lay = layouts[key] = _Layout(work, group, *key)
-                ext, fig = self.extreme[t], self.figures[t]
-                if local:  # the same operations as above, before the scale factors
-                    v, a, j = lay.v, lay.a, lay.j
-                    add(nx1, p1, a)
-                    a -= mul(mid, 2.0, j)
-                    sub(nx2, p2, j)
-                    j += mul(sub(p1, nx1, v), 2.0, v)  # unscaled, j is the stencil S_i of Eq. (20)
-                    sub(nx1, p1, v)
-                    lay.reduce(big, "vaj", ext[0, :, ls])
-                    lay.reduce(small, "vaj", ext[1, :, ls])
-                    mul(lay.s_in, lay.s_in, lay.s_sq)
-                    lay.reduce(add, "s_sq", fig[_S_SUM, ls])
-                else:
-                    for i, name in enumerate(names):
-                        x = derivatives[name][r0:r1, cs]
-                        _lanes(big, x, ext[0, i, ls], group)
-                        _lanes(small, x, ext[1, i, ls], group)
-                _lanes(big, mid, fig[_POS_HI, ls], group)
-                _lanes(small, mid, fig[_POS_LO, ls], group)
-                # third differences j = r0 .. r1+2 (u = j - r0) of the extended samples, as three
-                # first differences: one pass fewer than the stencil form, and exact wherever
-                # neighbouring values are within a factor of two of each other (Sterbenz)
-                sub(w[1:], w[:-1], lay.e1)
-                sub(lay.e1[1:], lay.e1[:-1], lay.e2)
-                sub(lay.e2[1:], lay.e2[:-1], lay.d3)
-                if not local:  # S_i = Delta^3 theta_{i-2} + Delta^3 theta_{i-1}
-                    s = add(lay.s_a, lay.s_b, lay.s_sq_given)
-                    mul(s, s, s)
-                    lay.reduce(add, "s_sq_given", fig[_S_SUM, ls])
-                mul(lay.d3_part, lay.d3_part, lay.sq)
-                lay.reduce(add, "sq", fig[_D3_SUM, ls])
-                lay.reduce(big, "sq", fig[_D3_MAX, ls])
-                self.count_d3 += cnt3
-                # sixth differences m = r0 .. r1-1: Delta^3 of the third differences u .. u+3
-                sub(lay.f0[1:], lay.f0[:-1], lay.f1)
-                sub(lay.f1[1:], lay.f1[:-1], lay.f2)
-                sub(lay.f2[1:], lay.f2[:-1], lay.d6)
-                lay.reduce(big, "d6", fig[_D6_HI, ls])
-                lay.reduce(small, "d6", fig[_D6_LO, ls])
-                self.count_d6 += cnt6
+            r1 = min(n1, r0 + rows)
+            r = r1 - r0
+            if r0 >= 3 and r1 + 3 <= n1:
+                w = samples[r0 - 3:r1 + 3, cs]
+            else:  # the rest extension theta_{-3..-1} = theta_0, theta_{N+1..N+3} = theta_N
+                w = samples[np.clip(np.arange(r0 - 3, r1 + 3), 0, n), cs]
+            s_lo = max(1, r0) - r0  # stencils S_i, i = 1 .. N-1
+            s_cnt = max(0, min(n, r1) - r0 - s_lo)
+            lo3 = max(d3_range[0], r0) - r0
+            cnt3 = max(0, min(d3_range[1], r1 if r1 < n1 else r1 + 3) - r0 - lo3)
+            lo6 = max(d6_range[0], r0) - r0
+            cnt6 = max(0, min(d6_range[1], r1) - r0 - lo6)
+            key = (r, kc, s_lo, s_cnt, lo3, cnt3, lo6, cnt6)
+            lay = layouts.get(key)
+            if lay is None:  # every interior tile has the same shape: its views are built once
+                lay = layouts[key] = _Layout(work, group, *key)
+            # first, second and third differences j = r0-3 .. r1-1 of the extended samples: each
+            # exact wherever neighbouring values are within a factor of two (Sterbenz), so the
+            # stencils below lose nothing to the size of the positions, as fine grids demand
+            sub(w[1:], w[:-1], lay.e1)
+            sub(lay.e1[1:], lay.e1[:-1], lay.e2)
+            sub(lay.e2[1:], lay.e2[:-1], lay.d3)
+            if keep:  # Eq. (19): the stencils of the sweep below, scaled
+                v, a, j = (derivatives[name][r0:r1, cs] for name in names)
+                add(lay.v_a, lay.v_b, v)
+                v *= c1
+                mul(lay.acc, c2, a)
+                add(lay.j_a, lay.j_b, j)
+                j *= c3
+                continue
+            ext, fig = self.extreme[t], self.figures[t]
+            if local:  # the same stencils, before the scale factors
+                add(lay.v_a, lay.v_b, lay.v)
+                add(lay.j_a, lay.j_b, lay.j)  # unscaled, j is the stencil S_i of Eq. (20)
+                lay.reduce(big, "vj", ext[0, ::2, ls])
+                lay.reduce(small, "vj", ext[1, ::2, ls])
+                lay.reduce(big, "acc", ext[0, 1, ls])
+                lay.reduce(small, "acc", ext[1, 1, ls])
+                mul(lay.s_in, lay.s_in, lay.s_sq)
+            else:
+                for i, name in enumerate(names):
+                    x = derivatives[name][r0:r1, cs]
+                    _lanes(big, x, ext[0, i, ls], group)
+                    _lanes(small, x, ext[1, i, ls], group)
+                s_sq = add(lay.s_a, lay.s_b, lay.s_sq)  # S_i = Delta^3 theta_{i-2} + Delta^3 theta_{i-1}
+                mul(s_sq, s_sq, s_sq)
+            lay.reduce(add, "s_sq", fig[_S_SUM, ls])
+            mid = w[3:r + 3]
+            _lanes(big, mid, fig[_POS_HI, ls], group)
+            _lanes(small, mid, fig[_POS_LO, ls], group)
+            mul(lay.d3_part, lay.d3_part, lay.sq)
+            lay.reduce(add, "sq", fig[_D3_SUM, ls])
+            lay.reduce(big, "sq", fig[_D3_MAX, ls])
+            count_d3 += cnt3
+            # sixth differences m = r0 .. r1-1: Delta^3 of the third differences u .. u+3
+            sub(lay.f0[1:], lay.f0[:-1], lay.f1)
+            sub(lay.f1[1:], lay.f1[:-1], lay.f2)
+            sub(lay.f2[1:], lay.f2[:-1], lay.d6)
+            lay.reduce(big, "d6", fig[_D6_HI, ls])
+            lay.reduce(small, "d6", fig[_D6_LO, ls])
+            count_d6 += cnt6
+        return count_d3, count_d6
 
     def _collapse(self, table: np.ndarray, ufunc) -> np.ndarray:
         """A lane table (tiles, lanes x K) reduced to one value per column, shape (K,)."""
@@ -357,6 +391,16 @@ def differences(samples: np.ndarray, h: float) -> dict[str, np.ndarray]:
     [2.0, 2.0]
     """
     return _Scan(samples, h, figures=False).derivatives
+
+
+class _TimesOf:
+    """A problem's sample times, indexed like :attr:`Problem.times` but computed for the indices asked."""
+
+    def __init__(self, problem: Problem):
+        self.problem = problem
+
+    def __getitem__(self, index):
+        return self.problem.time_at(index)
 
 
 def continuous_derivatives(rep: Continuous, times: np.ndarray) -> dict[str, np.ndarray]:
@@ -562,9 +606,9 @@ def score_samples(
     (True, True)
     """
     h = problem.h
-    times = problem.times
     if derivatives is None and continuous is not None:
-        derivatives = continuous_derivatives(continuous, times)
+        derivatives = continuous_derivatives(continuous, problem.times)
+    times = _TimesOf(problem)  # the few times a peak or a violation needs, not all N+1
     values = problem.values if targets is None else targets
     errors = samples[problem.knot_index] - values
     k = samples.shape[1]

@@ -58,17 +58,33 @@ def jerk_stencil(theta: np.ndarray) -> np.ndarray:
     return out
 
 
-def clean_times(times: np.ndarray) -> np.ndarray:
+def clean_times(times: np.ndarray, top: float | None = None) -> np.ndarray:
     """Times [s] rounded to 12 significant digits of the largest (grid times without last-bit noise).
+
+    Parameters
+    ----------
+    times : ndarray
+    top : float, optional
+        The largest |time| of the whole grid, when ``times`` is part of it
+        (so a part rounds exactly as the whole does).
 
     Examples
     --------
     >>> clean_times(np.arange(4) * 0.001).tolist()
     [0.0, 0.001, 0.002, 0.003]
     """
-    top = float(np.max(np.abs(times))) if times.size else 0.0
-    digits = 12 - (int(np.floor(np.log10(top))) + 1 if top > 0 else 0)
-    return np.round(times, max(0, digits))
+    if top is None:
+        top = float(np.max(np.abs(times))) if times.size else 0.0
+    digits = max(0, 12 - (int(np.floor(np.log10(top))) + 1 if top > 0 else 0))
+    if digits > 22 or not isinstance(times, np.ndarray) or times.dtype != np.float64:
+        return np.round(times, digits)
+    # np.round's own steps (multiply by 10^d, rint, divide), in place: no temporaries
+    # of the grid's size; 10^d is exact for d <= 22, as np.round's factor is
+    scale = 10.0 ** digits
+    out = np.multiply(times, scale)
+    np.rint(out, out=out)
+    out /= scale
+    return out
 
 
 def discrete_cost(samples: np.ndarray, h: float) -> np.ndarray:
@@ -179,7 +195,25 @@ class Problem:
         and a divide by a power of ten) gives the double nearest 0.003, so a
         CSV shows the times as the user wrote them.
         """
-        return clean_times(np.arange(self.n + 1) * self.h)
+        grid = np.arange(self.n + 1, dtype=np.float64)
+        grid *= self.h
+        return clean_times(grid, self.n * self.h)
+
+    def time_at(self, index: np.ndarray | int) -> np.ndarray:
+        """The sample times of some indices, bit for bit as :attr:`times` holds them, without building it.
+
+        Examples
+        --------
+        >>> import minjerk_cli as mj
+        >>> p = Problem.from_knots(mj.Knots(times=[0, 3], values=[[0.0], [1.0]], sample_period=0.001))
+        >>> float(p.time_at(3)), bool(p.time_at(1234) == p.times[1234])
+        (0.003, True)
+        """
+        if "times" in self.__dict__:
+            return self.times[index]
+        index = np.asarray(index)
+        index = np.where(index < 0, index + self.n + 1, index)  # as an array counts from the end
+        return clean_times(index.astype(np.float64) * self.h, self.n * self.h)
 
     @property
     def interval_samples(self) -> np.ndarray:

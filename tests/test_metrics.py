@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import PUMA, make_problem, ref_cost, ref_stencil
@@ -189,3 +191,119 @@ def test_score_of_the_exact_solution():
     entries = joint_entries(s, table.joints)
     assert [e["name"] for e in entries] == list(table.joints)
     assert entries[0]["cost"] == pytest.approx(float(ref_cost(samples[:, 0], p.h)), rel=1e-12)
+
+
+# ---------------------------------------------------------------------------
+# the tiled sweep against whole-array references
+
+
+def whole_array_differences(samples):
+    """Eq. (19) at every sample from the rest-extended cascade of first differences, in one piece."""
+    ext = np.concatenate([samples[:1], samples[:1], samples, samples[-1:], samples[-1:]])
+    n1 = samples.shape[0]
+    e1 = np.diff(ext, axis=0)
+    e2 = np.diff(e1, axis=0)
+    d3 = np.diff(e2, axis=0)
+    return {"velocity": e1[1:n1 + 1] + e1[2:n1 + 2], "acceleration": e2[1:n1 + 1], "jerk": d3[:n1] + d3[1:n1 + 1]}
+
+
+def first_peak(values):
+    """Largest |value| per column and the first row of the signed extreme holding it (the maximum on a tie)."""
+    hi, lo = values.max(axis=0), values.min(axis=0)
+    neg = -lo > hi
+    return np.where(neg, -lo, hi), np.where(neg, values.argmin(axis=0), values.argmax(axis=0))
+
+
+def sweep_case(n1, k, seed, quantum):
+    """Smooth samples with a zig-zag, rounded to ``quantum`` (coarse: many exact ties)."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, n1)[:, None]
+    s = 40.0 * np.sin(2 * np.pi * (1 + np.arange(k)) * t + rng.uniform(0, 6, k)) + rng.uniform(-1e-6, 1e-6, (n1, k))
+    return np.round(s / quantum) * quantum
+
+
+@pytest.mark.parametrize("n1, k, quantum, rest", [
+    (71, 6, 1e-9, True), (6, 1, 1e-9, True), (7, 3, 1e-9, False),
+    (40_003, 6, 1e-9, True), (40_003, 6, 0.5, True), (40_003, 6, 1e-9, False),
+    (20_001, 1, 1e-9, True), (9_001, 7, 0.25, True), (30_001, 5, 1e-12, False),
+    (300, 700, 1e-9, True), (1_001, 900, 2.0, True),  # column blocks: more joints than a tile spans
+])
+def test_the_tiled_sweep_equals_whole_array_figures(n1, k, quantum, rest):
+    h = 0.001
+    samples = sweep_case(n1, k, n1 + k, quantum)
+    ref = whole_array_differences(samples)
+    got = metrics.differences(samples, h)
+    scale = {"velocity": 1 / (2 * h), "acceleration": 1 / h**2, "jerk": 1 / (2 * h**3)}
+    for name, d in ref.items():
+        np.testing.assert_array_equal(got[name], d * scale[name], err_msg=name)
+    table = make_problem([0, n1 - 1], samples[[0, -1]], h=h)
+    if not rest:
+        table = Problem.from_knots(dataclasses.replace(table.knots, start={"velocity": [1.0] * k}))
+    assert table.knots.at_rest is rest
+    s = metrics.score_samples(table, samples)
+    for name in ref:
+        peak, row = first_peak(got[name])
+        np.testing.assert_array_equal(s.peak[name], peak, err_msg=name)
+        np.testing.assert_array_equal(s.peak_time[name], table.times[row], err_msg=name)
+        np.testing.assert_array_equal(s.endpoint[name], got[name][[0, -1]], err_msg=name)
+    np.testing.assert_array_equal(s.position_max, samples.max(axis=0))
+    np.testing.assert_array_equal(s.position_min, samples.min(axis=0))
+    ext = np.concatenate([samples[:1]] * 3 + [samples] + [samples[-1:]] * 3) if rest else samples
+    d3 = np.diff(ext, n=3, axis=0)
+    d6 = np.diff(ext, n=6, axis=0)
+    np.testing.assert_allclose(s.cost_controller, 0.5 * np.sum(d3**2, axis=0) / h**5, rtol=1e-12)
+    np.testing.assert_array_equal(s.peak_jerk_controller, np.abs(d3).max(axis=0) * (1.0 / h**3))
+    np.testing.assert_array_equal(s.zigzag_max, np.abs(d6).max(axis=0) / 64.0)
+    np.testing.assert_allclose(s.cost, ref_cost(samples, h), rtol=1e-10, atol=1e-300)
+    # the given-derivatives path (a continuous form's, or these) finds the same peaks
+    given = metrics.score_samples(table, samples, derivatives=got)
+    for name in ref:
+        np.testing.assert_array_equal(given.peak[name], s.peak[name])
+        np.testing.assert_array_equal(given.peak_time[name], s.peak_time[name])
+
+
+def test_differences_are_the_exact_differences_of_the_stored_samples():
+    """At 1 kHz the cascade loses nothing: the acceleration is the exact second difference, scaled once."""
+    from fractions import Fraction
+
+    h = 0.001
+    t = np.arange(2001) * h
+    samples = (90.0 + 30.0 * np.sin(3.0 * t) + 1e-3 * t**5)[:, None]
+    got = metrics.differences(samples, h)
+    exact_e2 = [Fraction(samples[i + 1, 0]) - 2 * Fraction(samples[i, 0]) + Fraction(samples[i - 1, 0])
+                for i in range(1, 2000)]
+    want = np.array([float(x) for x in exact_e2]) * (1 / h**2)
+    np.testing.assert_array_equal(got["acceleration"][1:-1, 0], want)
+    # the three-point stencil of the same doubles, (x+ + x-) - 2x, rounds twice and is off by up to 1e-8
+    stencil = ((samples[2:] + samples[:-2]) - 2.0 * samples[1:-1])[:, 0] / h**2
+    assert np.abs(stencil - want).max() > 100 * np.abs(got["acceleration"][1:-1, 0] - want).max()
+
+
+def test_sweep_work_arrays_start_on_cache_lines():
+    for shape in [(7,), (5, 3), (1000, 6)]:
+        for _ in range(5):
+            a = metrics._aligned_empty(shape, np.float64)
+            assert a.shape == shape and a.flags.c_contiguous and a.ctypes.data % metrics.ALIGN == 0
+    for count, width in [(1, 6), (5381, 6), (3, 1), (17, 5), (256, 700)]:
+        rows = metrics._aligned_count(count, width, 8)
+        assert rows >= count and rows * width * 8 % metrics.ALIGN == 0
+        assert rows - count < metrics.ALIGN
+
+
+def test_score_needs_no_grid_of_times_and_derivatives_wait_until_asked():
+    import minjerk_cli as mj
+
+    k = mj.Knots(times=[0, 1, 2], values=[[0.0, 1.0], [3.0, -2.0], [1.0, 0.5]], sample_period=0.001)
+    p = Problem.from_knots(k)
+    s = metrics.score_samples(p, exact.solve(p, defaults()).samples)
+    assert "times" not in p.__dict__  # the peaks' few times were computed alone
+    np.testing.assert_array_equal(p.time_at(np.arange(p.n + 1)), p.times)
+    assert p.time_at(-1) == p.times[-1] == 2.0
+    for name in s.peak_time:
+        assert np.isin(s.peak_time[name], p.times).all()
+    traj = mj.plan(k, method="exact")
+    assert traj.known_derivatives is None
+    d = traj.derivatives
+    assert d is traj.derivatives  # computed once
+    for name in d:
+        np.testing.assert_array_equal(np.abs(d[name]).max(axis=0), traj.score.peak[name])
