@@ -158,8 +158,9 @@ def main() -> None:
     coef = stage(f"coefficients (dense solve, {problem.n_joints:,} right-hand sides)", lambda: factor.coefficients(problem.fixed_values))
     samples = stage("samples (evaluation on the grid)", lambda: factor.samples(coef))
     stage("check_constraints", lambda: check_constraints(problem, samples, problem.fixed_values, "bench"))
-    derivs = stage("metrics.differences", lambda: metrics.differences(samples, problem.h))
-    stage("metrics.score_samples", lambda: metrics.score_samples(problem, samples, derivatives=derivs))
+    stage("metrics.score_samples (what the plan scores with)", lambda: metrics.score_samples(problem, samples))
+    stage("for comparison: metrics.differences (made only when asked for)",
+          lambda: metrics.differences(samples, problem.h))
 
     b_med = median(batch_t)
     rows = [

@@ -110,15 +110,16 @@ def stages(knots: str, outdir: str) -> None:
     traj = stage("mj.plan(table, 'exact') (all of the below)", lambda: plan(table, "exact"))
     config = load_config()
     result = stage("  Problem.from_knots + exact.solve", lambda: exact.solve(Problem.from_knots(table), config))
-    derivs = stage("  metrics.differences", lambda: metrics.differences(result.samples, result.problem.h))
-    stage("  metrics.score", lambda: metrics.score(result, derivs))
+    stage("  metrics.score (the differences tile by tile, none kept)", lambda: metrics.score(result))
+    stage("for comparison: metrics.differences (made only for --derivatives or plots)",
+          lambda: metrics.differences(result.samples, result.problem.h))
     stage("traj.write(out, plots=False) (all of the below)", lambda: traj.write(outdir, plots=False))
     stage("  traj.report() (report.json content)", traj.report)
     path = Path(outdir) / "bench_stage.csv"
     stage("  write_trajectory (CSV, polars)", lambda: write_trajectory(path, traj.times, traj.result.samples,
                                                                         table.joints))
     times, values, columns = stage("check: read_trajectory_path (CSV, polars)", lambda: read_trajectory_path(path))[:3]
-    stage("check: assess (load_knots, Problem, differences, score)",
+    stage("check: assess (load_knots, Problem, score)",
           lambda: assess(times, values, columns, knots, str(path)))
     print(table_md(["stage (fresh process, in order)", "wall"], rows))
 

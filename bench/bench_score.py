@@ -11,8 +11,8 @@ after the other:
 * solve: ``Problem.from_knots`` + ``solvers.exact.solve``;
 * score: ``metrics.score_samples(result.problem, result.samples)``: Eq. (19)
   differences, Eq. (20) cost, controller cost, zig-zag, peaks and their
-  times, knot errors, position range, limit checks (the problem's own, not
-  yet cached sample times included);
+  times, knot errors, position range, limit checks (on a fresh problem:
+  the sample times of the peaks are computed alone, the grid of times never);
 * ``metrics.differences``: the three (N+1, 6) arrays of Eq. (19), which
   ``mj.plan`` computes only when they are asked for (CSV derivative
   columns, plots), since the score computes the same values tile by tile;
@@ -57,6 +57,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--no-reference", dest="reference", action="store_false",
                     help="skip the previous implementation (it takes about a second a round)")
+    ap.add_argument("--variants", action="store_true",
+                    help="also time score_samples with other tile, lane and alignment settings, side by side")
     args = ap.parse_args()
 
     import numpy as np
@@ -135,6 +137,40 @@ def main() -> None:
               f"{rel[worst]:.1e} (relative; largest: {worst})")
     print(f"- {args.repeats} rounds; target: score_samples at most {TARGET_RATIO:g}x the solve: "
           f"{'met' if r <= TARGET_RATIO else 'NOT met'} ({r:.2f}x)")
+    if args.variants:
+        variants(metrics, result, args.repeats)
+
+
+def variants(metrics, result, repeats: int) -> None:
+    """score_samples under other sweep settings, each round timing every setting once, in turn."""
+    import time
+
+    default = {"TILE_ELEMENTS": metrics.TILE_ELEMENTS, "LANE_WIDTH": metrics.LANE_WIDTH, "ALIGN": metrics.ALIGN}
+    settings = [
+        ("the defaults", {}),
+        ("outputs not aligned to cache lines (ALIGN = 8)", {"ALIGN": 8}),
+        ("lanes 1,024 wide", {"LANE_WIDTH": 1024}),
+        ("tiles of 16,384 values", {"TILE_ELEMENTS": 1 << 14}),
+        ("tiles of 65,536 values", {"TILE_ELEMENTS": 1 << 16}),
+    ]
+    times = {name: [] for name, _ in settings}
+    try:
+        for rnd in range(repeats + 1):
+            for name, change in settings:
+                for key, value in {**default, **change}.items():
+                    setattr(metrics, key, value)
+                t0 = time.perf_counter()
+                metrics.score_samples(result.problem, result.samples)
+                if rnd:  # the first round warms every setting up
+                    times[name].append(time.perf_counter() - t0)
+    finally:
+        for key, value in default.items():
+            setattr(metrics, key, value)
+    base = times["the defaults"]
+    rows = [[name, fmt_s(median(t)), f"{median([a / b for a, b in zip(t, base, strict=True)]):.2f}"]
+            for name, t in times.items()]
+    print(f"\n### score_samples under other settings ({repeats} rounds, settings interleaved)\n")
+    print(table(["setting", "median", "× the defaults (median of rounds)"], rows))
 
 
 if __name__ == "__main__":

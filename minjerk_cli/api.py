@@ -117,6 +117,9 @@ class Trajectory:
     knots_file : str or None
     batch : int or None
         B for a batch of tables planned together, None for one table.
+    known_derivatives : dict or None
+        The derivatives when they were made with the trajectory (a
+        continuous form's, or after the first use of ``derivatives``).
     """
 
     knots: Knots

@@ -55,7 +55,7 @@ SCALING = {"velocity": 1, "acceleration": 2, "jerk": 3}
 #: arrays whose first-touch page faults cost more than the arithmetic.
 TILE_ELEMENTS = 1 << 15
 #: Width of the lanes a tile is reduced over: numpy reduces axis 0 of an
-#: (N, 6) array about twenty times slower than of an (N/170, 1020) view of it.
+#: (N, 6) array about twenty times slower than of an (N/84, 504) view of it.
 LANE_WIDTH = 512
 #: Byte alignment of every array the sweep writes.  numpy's SIMD loops run about
 #: twice as fast into an output that starts on a cache line (64 bytes): on this
@@ -75,7 +75,7 @@ def _aligned_empty(shape: tuple[int, ...], dtype) -> np.ndarray:
 
 
 def _aligned_count(count: int, width: int, itemsize: int) -> int:
-    """The least multiple of ``count`` rows of ``width`` items that spans whole :data:`ALIGN`-byte lines."""
+    """The fewest rows, at least ``count``, of ``width`` items that span whole :data:`ALIGN`-byte lines."""
     per = ALIGN // np.gcd(ALIGN, width * itemsize)
     return _ceil_div(count, per) * per
 
@@ -89,6 +89,9 @@ _POS_HI, _POS_LO, _D3_SUM, _D3_MAX, _S_SUM, _D6_HI, _D6_LO = range(len(_FIGURES)
 def _lanes(ufunc, x: np.ndarray, row: np.ndarray, group: int) -> None:
     """Reduce the rows of ``x`` ((r, k) or (3, r, k)) into ``row``: ``group`` lanes of k, any row to any lane."""
     rows, k = x.shape[-2:]
+    if rows == 0:  # nothing in this tile (a grid too short for sixth differences)
+        row[...] = _IDENTITY[ufunc]
+        return
     lead = x.shape[:-2]
     main = rows - rows % group
     if group == 1 or main == rows > 0:
@@ -103,6 +106,7 @@ def _lanes(ufunc, x: np.ndarray, row: np.ndarray, group: int) -> None:
 
 def _ceil_div(a: int, b: int) -> int:
     return -(-a // b)
+
 
 
 class _Layout:
@@ -138,9 +142,11 @@ class _Layout:
     def _lane_view(self, x: np.ndarray) -> np.ndarray | None:
         """``x`` with ``group`` rows per lane row, or None when its rows do not split evenly."""
         rows = x.shape[-2]
+        if rows == 0:
+            return None  # _lanes gives the identity
         if self.group == 1:
             return x
-        if rows and rows % self.group == 0:
+        if rows % self.group == 0:
             view = x.reshape(x.shape[:-2] + (-1, self.group * x.shape[-1]))
             if np.shares_memory(view, x):  # a copy would go stale: the tiles are written in place
                 return view
@@ -167,7 +173,7 @@ class _Scan:
     derivatives : dict, optional
         Derivatives to take the extrema of.  Without them the differences
         are computed tile by tile and dropped (:meth:`peaks` recomputes the
-        one tile it needs).
+        row tiles that hold the peaks, for the columns that need them).
     figures : bool
         Reduce the figures into tables of per-tile, per-lane partial
         results.  When False, write the differences to (N+1, K) arrays
@@ -178,7 +184,7 @@ class _Scan:
                  derivatives: dict[str, np.ndarray] | None = None, figures: bool = True):
         n1, k = samples.shape
         self.samples, self.h, self.k = samples, h, k
-        dtype = samples.dtype if samples.dtype.kind == "f" else np.float64
+        dtype = samples.dtype if samples.dtype.kind == "f" else np.dtype(np.float64)
         names = tuple(name for name, _ in DERIVATIVES)
         keep = not figures
         local = derivatives is None and figures
@@ -191,9 +197,9 @@ class _Scan:
         self.scale = dict(zip(names, (c1, c2, c3) if local else (1.0, 1.0, 1.0), strict=True))
         # all columns in a tile when they are few (lanes across rows), else blocks of columns
         if k * 64 <= TILE_ELEMENTS:
-            # lanes of whole cache lines, so every tile and every lane row starts aligned
-            step = ALIGN // np.gcd(ALIGN, k * np.dtype(dtype).itemsize)
-            cols, group = k, max(1, LANE_WIDTH // k // step * step)
+            # lanes of whole cache lines where they fit, so the tiles and lane rows start aligned
+            step = ALIGN // np.gcd(ALIGN, k * dtype.itemsize)
+            cols, group = k, LANE_WIDTH // k // step * step or max(1, LANE_WIDTH // k)
             rows = max(group, TILE_ELEMENTS // k // group * group)
             # balanced, so the last tile is no sliver
             rows = _ceil_div(_ceil_div(n1, _ceil_div(n1, rows)), group) * group
@@ -329,25 +335,29 @@ class _Scan:
             located[name] = (np.where(neg, -lo, hi), np.where(neg, lo, hi), tile)
         where = {name: np.empty(self.k, dtype=np.int64) for name in located}
         tiles = np.unique(np.concatenate([tile for _, _, tile in located.values()])) if located else []
-        for t in tiles:  # one block of derivatives per tile, for every column that needs it
+        n1 = self.samples.shape[0]
+        for t in tiles:  # the derivatives of one row tile, for the columns that need it, in cache-sized blocks
             need = np.zeros(self.k, dtype=bool)
             for _, _, tile in located.values():
                 need |= tile == t
             cols = np.flatnonzero(need)
-            every = cols.size == self.k
             r0 = int(t) * self.rows
-            block = self._rows(r0, r0 + self.rows, None if every else cols)
-            for name, (_, target, tile) in located.items():
-                pick = np.flatnonzero(tile[cols] == t)
-                if every and pick.size == self.k:
-                    where[name] = r0 + (block[name] == target).argmax(axis=0)
-                else:
-                    at = cols[pick]
-                    where[name][at] = r0 + (block[name][:, pick] == target[at]).argmax(axis=0)
+            r1 = min(n1, r0 + self.rows)
+            step = max(1, TILE_ELEMENTS // (r1 - r0))
+            for c0 in range(0, cols.size, step):
+                chunk = cols[c0:c0 + step]
+                run = chunk[-1] - chunk[0] + 1 == chunk.size  # adjacent columns: a view, no gather
+                block = self._rows(r0, r1, slice(int(chunk[0]), int(chunk[-1]) + 1) if run else chunk)
+                for name, (_, target, tile) in located.items():
+                    pick = np.flatnonzero(tile[chunk] == t)
+                    if pick.size:
+                        at = chunk[pick]
+                        values = block[name] if pick.size == chunk.size else block[name][:, pick]
+                        where[name][at] = r0 + (values == target[at]).argmax(axis=0)
         out.update({name: (peak, times[where[name]]) for name, (peak, _, _) in located.items()})
         return {name: out[name] for name in self.scale}
 
-    def _rows(self, r0: int, r1: int, cols: np.ndarray | None) -> dict[str, np.ndarray]:
+    def _rows(self, r0: int, r1: int, cols: np.ndarray | slice | None) -> dict[str, np.ndarray]:
         """The derivatives at rows r0..r1-1 (of some columns), bit for bit as the whole sweep gives them."""
         if self.derivatives is not None:
             return {name: d[r0:r1] if cols is None else d[r0:r1, cols] for name, d in self.derivatives.items()}

@@ -76,7 +76,7 @@ def clean_times(times: np.ndarray, top: float | None = None) -> np.ndarray:
     if top is None:
         top = float(np.max(np.abs(times))) if times.size else 0.0
     digits = max(0, 12 - (int(np.floor(np.log10(top))) + 1 if top > 0 else 0))
-    if digits > 22 or not isinstance(times, np.ndarray) or times.dtype != np.float64:
+    if digits > 22 or not isinstance(times, np.ndarray) or times.dtype != np.float64 or times.ndim == 0:
         return np.round(times, digits)
     # np.round's own steps (multiply by 10^d, rint, divide), in place: no temporaries
     # of the grid's size; 10^d is exact for d <= 22, as np.round's factor is
@@ -212,6 +212,10 @@ class Problem:
         if "times" in self.__dict__:
             return self.times[index]
         index = np.asarray(index)
+        if index.dtype.kind not in "iu":
+            raise TypeError(f"time_at: sample indices must be integers, got {index.dtype}")
+        if index.size and (index.min() < -(self.n + 1) or index.max() > self.n):
+            raise IndexError(f"time_at: a sample index outside -{self.n + 1}..{self.n}")
         index = np.where(index < 0, index + self.n + 1, index)  # as an array counts from the end
         return clean_times(index.astype(np.float64) * self.h, self.n * self.h)
 

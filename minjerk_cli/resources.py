@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["available_memory", "WORKING_ARRAYS"]
+__all__ = ["address_space_room", "available_memory", "WORKING_ARRAYS"]
 
 #: How many (N+1) x K float64 arrays a plan may hold at once (trajectory,
 #: derivatives, metrics and CSV formatting), used to refuse oversize problems
@@ -77,6 +77,18 @@ def _rlimit_room() -> int | None:
     except (OSError, ValueError, IndexError):
         pass
     return soft
+
+
+def address_space_room() -> int | None:
+    """Bytes of address space left under ``ulimit -v`` (RLIMIT_AS), or None without such a limit.
+
+    Examples
+    --------
+    >>> room = address_space_room()
+    >>> room is None or room >= 0
+    True
+    """
+    return _rlimit_room()
 
 
 def available_memory() -> int:

@@ -419,7 +419,7 @@ def test_blank_lines_keep_line_numbers_in_a_large_file(large_file):
 def no_polars(monkeypatch):
     import minjerk_cli.output.csv as module
 
-    monkeypatch.setattr(module, "_polars", lambda: None)
+    monkeypatch.setattr(module, "_polars", lambda need=0: None)
     assert module.engine() == "python"
 
 

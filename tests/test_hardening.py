@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import math
 import os
@@ -28,6 +29,7 @@ import pytest
 from conftest import PUMA, SAMPLE_KNOTS
 from typer.testing import CliRunner
 
+import minjerk_cli as mj
 from minjerk_cli.cli import app
 
 PICK = SAMPLE_KNOTS / "pick_place_limits.yaml"
@@ -543,10 +545,8 @@ def test_a_plan_too_large_for_ulimit_v_is_exit_3_one_line(tmp_path):
     assert not out.exists() and not leftovers(tmp_path)
 
 
-@pytest.mark.xfail(reason="polars' CSV writer aborts the process (SIGABRT) when an allocation fails under "
-                          "ulimit -v, after the plan itself fitted; output/csv.py must not hand polars a write "
-                          "it cannot allocate", strict=False)
 def test_a_plan_that_just_fits_ulimit_v_never_aborts(tmp_path):
+    """polars aborts the process when an allocation fails, so under a tight ``ulimit -v`` it is never loaded."""
     out = tmp_path / "o"
     cmd = f"ulimit -v 1500000; exec {sys.executable} -m minjerk_cli plan {PUMA} --sample-period 1.6e-5 " \
           f"--solver exact --out {out} --no-plots -q"
@@ -555,6 +555,41 @@ def test_a_plan_that_just_fits_ulimit_v_never_aborts(tmp_path):
     if r.returncode == 3:
         assert_one_error(r, 3)
         assert not out.exists()
+        return
+    assert_complete_set(out)
+    # the file the Python writer made parses back to the plan's samples, bit for bit
+    from minjerk_cli.output.csv import read_trajectory_path
+
+    times, values, joints = read_trajectory_path(out / "trajectory.csv")
+    traj = mj.plan(mj.load_knots(PUMA, sample_period=1.6e-5), method="exact")
+    assert np.array_equal(values, traj.positions) and np.array_equal(times, traj.times)
+    # checking that 265 MB CSV in even less room: one line and exit 3, never an abort
+    cmd = f"ulimit -v 1000000; exec {sys.executable} -m minjerk_cli check {out / 'trajectory.csv'} " \
+          f"--knots {PUMA} --max-knot-error 1"
+    for _ in range(3):  # the abort, when there was one, came one run in two
+        r = subprocess.run(["bash", "-c", cmd], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                           env=_env())
+        assert r.returncode in (0, 3), r.stderr[-500:]
+        if r.returncode == 3:
+            assert_one_error(r, 3, "out of memory")
+
+
+def test_the_csv_engine_stands_aside_when_an_address_space_limit_leaves_it_no_room(monkeypatch):
+    from minjerk_cli.output import csv as csv_module
+
+    monkeypatch.setattr(csv_module, "address_space_room", lambda: None)
+    assert csv_module._polars(1 << 40) is not None  # no limit: always the engine
+    monkeypatch.setattr(csv_module, "address_space_room", lambda: 10 << 30)
+    assert csv_module._polars(1 << 20) is not None
+    assert csv_module._polars(10 << 30) is None  # the data alone would not fit
+    monkeypatch.setattr(csv_module, "address_space_room", lambda: 600 << 20)
+    assert csv_module._polars(0) is None  # nor the engine's threads
+    rng = np.random.default_rng(3)
+    times, samples = np.arange(500) * 0.001, rng.normal(size=(500, 2)) * 10.0 ** rng.integers(-8, 8, (500, 2))
+    buf = io.BytesIO()
+    csv_module.write_rows(buf, times, samples, ("a", "b"))  # through the Python writer
+    t, v, _ = csv_module.read_trajectory_bytes(buf.getvalue(), "x.csv")  # and the Python reader
+    assert np.array_equal(t, times) and np.array_equal(v, samples)
 
 
 # ---------------------------------------------------------------------------

@@ -227,6 +227,8 @@ def sweep_case(n1, k, seed, quantum):
     (40_003, 6, 1e-9, True), (40_003, 6, 0.5, True), (40_003, 6, 1e-9, False),
     (20_001, 1, 1e-9, True), (9_001, 7, 0.25, True), (30_001, 5, 1e-12, False),
     (300, 700, 1e-9, True), (1_001, 900, 2.0, True),  # column blocks: more joints than a tile spans
+    # the shortest grid moving at its ends has no sixth differences, whatever the tiling
+    (6, 73, 1e-9, False), (6, 513, 1e-9, False), (6, 6, 1e-9, False), (7, 1, 1e-9, False),
 ])
 def test_the_tiled_sweep_equals_whole_array_figures(n1, k, quantum, rest):
     h = 0.001
@@ -253,7 +255,7 @@ def test_the_tiled_sweep_equals_whole_array_figures(n1, k, quantum, rest):
     d6 = np.diff(ext, n=6, axis=0)
     np.testing.assert_allclose(s.cost_controller, 0.5 * np.sum(d3**2, axis=0) / h**5, rtol=1e-12)
     np.testing.assert_array_equal(s.peak_jerk_controller, np.abs(d3).max(axis=0) * (1.0 / h**3))
-    np.testing.assert_array_equal(s.zigzag_max, np.abs(d6).max(axis=0) / 64.0)
+    np.testing.assert_array_equal(s.zigzag_max, np.abs(d6).max(axis=0, initial=0.0) / 64.0)
     np.testing.assert_allclose(s.cost, ref_cost(samples, h), rtol=1e-10, atol=1e-300)
     # the given-derivatives path (a continuous form's, or these) finds the same peaks
     given = metrics.score_samples(table, samples, derivatives=got)
@@ -307,3 +309,39 @@ def test_score_needs_no_grid_of_times_and_derivatives_wait_until_asked():
     assert d is traj.derivatives  # computed once
     for name in d:
         np.testing.assert_array_equal(np.abs(d[name]).max(axis=0), traj.score.peak[name])
+
+
+def test_integer_samples_are_scored_as_floats():
+    ints = (np.arange(40)[:, None] ** 2 * np.array([1, -3])).astype(np.int64)
+    got = metrics.differences(ints, 1.0)
+    want = metrics.differences(ints.astype(float), 1.0)
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name])
+    p = make_problem([0, 39], ints[[0, -1]].astype(float), h=1.0)
+    a, b = metrics.score_samples(p, ints), metrics.score_samples(p, ints.astype(float))
+    np.testing.assert_array_equal(a.peak["acceleration"], b.peak["acceleration"])
+    np.testing.assert_array_equal(a.zigzag_max, b.zigzag_max)
+
+
+def test_clean_times_rounds_like_np_round_for_every_kind_of_input():
+    from minjerk_cli.problem import clean_times
+
+    rng = np.random.default_rng(7)
+    for x in (rng.uniform(0, 1000, 1000), np.arange(10**5) * 0.001, np.array(0.123456789012345),
+              np.arange(5, dtype=np.float32) * np.float32(0.1), np.array([]), rng.uniform(0, 1e-30, 10)):
+        top = float(np.max(np.abs(x))) if x.size else 0.0
+        digits = max(0, 12 - (int(np.floor(np.log10(top))) + 1 if top > 0 else 0))
+        np.testing.assert_array_equal(clean_times(x), np.round(x, digits))
+
+
+def test_time_at_refuses_what_an_index_would():
+    import minjerk_cli as mj
+
+    p = Problem.from_knots(mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01))
+    assert p.time_at(-101) == 0.0 and p.time_at(100) == 1.0
+    with pytest.raises(IndexError, match="outside -101..100"):
+        p.time_at(101)
+    with pytest.raises(IndexError, match="outside"):
+        p.time_at(np.array([3, -102]))
+    with pytest.raises(TypeError, match="integers"):
+        p.time_at(np.array([True, False]))

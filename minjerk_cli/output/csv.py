@@ -24,6 +24,8 @@ import codecs
 import csv as _csv
 import io
 import math
+import os
+import sys
 import unicodedata
 from pathlib import Path
 from typing import IO
@@ -32,6 +34,7 @@ import numpy as np
 
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.output.files import atomic_open
+from minjerk_cli.resources import address_space_room
 
 #: The CSV engine of the fast paths ("python" when polars is not installed).
 ENGINE = "polars"
@@ -46,8 +49,41 @@ UTF8_BOM = codecs.BOM_UTF8
 _REFUSED_CATEGORIES = frozenset({"Cc", "Cf", "Cs", "Zl", "Zp"})
 
 
-def _polars():
-    """The polars module, or ``None`` when it is not installed."""
+#: Address space polars takes beyond the data: its import (the library and its own allocator,
+#: about 380 MB), then on the first CSV call its thread pool and their allocator arenas (measured
+#: on top of the import: 380 MB with one thread, 590 MB with two, 880 MB with four).
+ENGINE_IMPORT_RESERVE = 512 << 20
+ENGINE_RESERVE_BASE = 256 << 20
+ENGINE_RESERVE_PER_THREAD = 256 << 20
+
+
+def _engine_threads(polars=None) -> int:
+    """The threads polars runs (or will run: POLARS_MAX_THREADS, else the CPUs this process may use)."""
+    if polars is not None:
+        return polars.thread_pool_size()
+    try:
+        return max(1, int(os.environ.get("POLARS_MAX_THREADS", "")))
+    except ValueError:
+        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _polars(need: int = 0):
+    """The polars module, or ``None`` when it is not installed or may not have the room it needs.
+
+    polars cannot report a failed allocation; it aborts the whole process (its
+    allocator even does so while freeing).  So under an address-space limit
+    (``ulimit -v``) the pure-Python paths are taken, and polars is not even
+    imported, unless ``need`` bytes of data and the engine's reserve fit in
+    what is left.
+    """
+    room = address_space_room()
+    loaded = sys.modules.get("polars")
+    if room is not None:
+        reserve = need + ENGINE_RESERVE_BASE + ENGINE_RESERVE_PER_THREAD * _engine_threads(loaded)
+        if room < reserve + (0 if loaded is not None else ENGINE_IMPORT_RESERVE):
+            return None
+    if loaded is not None:
+        return loaded
     try:
         import polars
     except ImportError:  # pragma: no cover - polars is installed in the test environment
@@ -142,9 +178,14 @@ def _python_lines(blocks: list[np.ndarray], start: int, stop: int) -> str:
     return "".join([",".join(map(repr, row)) + "\n" for row in chunk.tolist()])
 
 
+def _table_bytes(blocks: list[np.ndarray]) -> int:
+    """What the engine holds to write the blocks: one contiguous copy, and as much again for its buffers."""
+    return 2 * sum(b.size for b in blocks) * 8
+
+
 def _write_binary(fh: IO[bytes], names: list[str], blocks: list[np.ndarray]) -> None:
     fh.write(_header_line(names).encode("utf-8"))
-    pl = _polars()
+    pl = _polars(_table_bytes(blocks))
     if pl is not None:
         # polars streams ~3.5 MB batches into fh.write: no full text buffer
         _frame(pl, blocks).write_csv(fh, include_header=False)
@@ -157,7 +198,7 @@ def _write_binary(fh: IO[bytes], names: list[str], blocks: list[np.ndarray]) -> 
 def _write_text(fh: IO[str], names: list[str], blocks: list[np.ndarray]) -> None:
     fh.write(_header_line(names))
     rows = blocks[0].shape[0]
-    pl = _polars()
+    pl = _polars(_table_bytes(blocks))
     if pl is not None:
         frame = _frame(pl, blocks)
         for start in range(0, rows, TEXT_CHUNK_ROWS):
@@ -412,7 +453,7 @@ def _engine_columns(data: bytes, start: int, head: list[str], source: str, first
     so a non-finite value is named here.  ``skip_header``: ``data`` starts with the header
     line (parsed from ``data`` itself, no copy of the body).
     """
-    pl = _polars()
+    pl = _polars(2 * (len(data) - start))  # the parsed columns and their numpy copies
     if pl is None:
         return None
     width = len(head)
@@ -450,7 +491,7 @@ def _located_columns(data: bytes, body: int, head: list[str], source: str) -> li
     Without the engine, or when a quote could join lines into one record, the row loop reads
     the whole body.  Returns the columns when nothing is wrong after all (blank lines).
     """
-    if _polars() is None or data.find(b'"', body) >= 0:
+    if _polars(2 * (len(data) - body)) is None or data.find(b'"', body) >= 0:
         table = _slow_table(data[body:].decode("utf-8"), head, source)
         return [table[:, i] for i in range(len(head))]
     parts: list[list[np.ndarray]] = []
