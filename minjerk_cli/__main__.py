@@ -1,6 +1,6 @@
 """``python -m minjerk_cli`` runs the command-line tool."""
 
-from minjerk_cli.cli import main
+from minjerk_cli._launch import main
 
 if __name__ == "__main__":
     main()

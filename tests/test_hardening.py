@@ -926,6 +926,33 @@ def test_usage_errors_are_one_line(tmp_path, args):
     assert_one_error(run(args, tmp_path), 2)
 
 
+@pytest.mark.parametrize("module", ["typer", "minjerk_cli.cli.plan"])
+def test_ctrl_c_while_the_cli_loads_is_one_line(tmp_path, module):
+    """An interrupt during the imports (stood in for by an import that raises it) is exit 130, one line."""
+    script = textwrap.dedent(f"""
+        import sys
+        class Interrupt:
+            def find_spec(self, name, path=None, target=None):
+                if name == {module!r}:
+                    raise KeyboardInterrupt
+        sys.meta_path.insert(0, Interrupt())
+        sys.argv = ["minjerk", "--version"]
+        from minjerk_cli._launch import main
+        main()
+    """)
+    r = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=60, env=_env())
+    assert r.returncode == 130 and r.stdout == "" and r.stderr == "minjerk: error: interrupted\n", r.stderr
+    # the console script and `python -m` both start there
+    import tomllib
+
+    scripts = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["minjerk"] == "minjerk_cli._launch:main"
+    r = subprocess.run([sys.executable, "-m", "minjerk_cli", "--version"], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=60, env=_env())
+    assert r.returncode == 0 and r.stdout.startswith("minjerk ")
+
+
 def test_check_never_prints_non_finite_figures(tmp_path, traj_csv):
     lines = traj_csv.read_text().splitlines()
     scaled = [lines[0]] + [",".join(c if i == 0 else repr(float(c) * 1e300) for i, c in enumerate(line.split(",")))

@@ -15,7 +15,7 @@ import math
 import os
 import tempfile
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -27,6 +27,7 @@ from minjerk_cli.errors import MinjerkError, NumericalError
 __all__ = [
     "OutputError",
     "atomic_open",
+    "atomic_write",
     "default_file_mode",
     "to_json",
     "write_json",
@@ -152,6 +153,37 @@ def _concerns(exc: OSError, *paths: str | Path) -> bool:
 
 
 @contextmanager
+def _temporary_beside(path: Path) -> Iterator[tuple[int, str]]:
+    """A temporary file (descriptor, name) beside ``path`` that replaces it when the block exits cleanly.
+
+    The file has the mode :func:`default_file_mode` gives.  On any exception
+    it is removed, and an operating-system error about it or ``path``
+    becomes an :class:`OutputError` naming ``path``.
+    """
+    file_mode = default_file_mode(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise OutputError.from_os(path, exc) from exc
+    try:
+        try:
+            os.fchmod(fd, file_mode)
+        except BaseException:
+            os.close(fd)
+            raise
+        yield fd, tmp
+        os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError) and _concerns(exc, tmp, path):
+            raise OutputError.from_os(path, exc) from exc
+        raise
+
+
+@contextmanager
 def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
     """Open a temporary file that becomes ``path`` when the block exits cleanly.
 
@@ -190,15 +222,8 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
     ...     (Path(d) / "a.txt").read_text(), sorted(p.name for p in Path(d).iterdir())
     ('hello\\n', ['a.txt'])
     """
-    path = Path(path)
-    file_mode = default_file_mode(path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise OutputError.from_os(path, exc) from exc
-    try:
+    with _temporary_beside(Path(path)) as (fd, _):
         try:
-            os.fchmod(fd, file_mode)
             text = "b" not in mode
             fh = os.fdopen(fd, mode, encoding="utf-8" if text else None, newline="" if text else None)
         except BaseException:
@@ -206,14 +231,35 @@ def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
             raise
         with fh:
             yield fh
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError) and _concerns(exc, tmp, path):
-            raise OutputError.from_os(path, exc) from exc
+
+
+def atomic_write(path: str | Path, write: Callable[[Path], None]) -> None:
+    """Have ``write(tmp)`` fill a temporary file that becomes ``path`` when it returns.
+
+    For writers that take a path rather than a stream.  Errors are those of
+    :func:`atomic_open`; a project error whose message names the temporary
+    file is made to name ``path``, the file the user knows.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     atomic_write(Path(d) / "a.txt", lambda tmp: tmp.write_text("hi\\n"))
+    ...     (Path(d) / "a.txt").read_text(), sorted(p.name for p in Path(d).iterdir())
+    ('hi\\n', ['a.txt'])
+    """
+    path = Path(path)
+    tmp = None
+    try:
+        with _temporary_beside(path) as (fd, tmp):
+            os.close(fd)
+            write(Path(tmp))
+    except MinjerkError as exc:
+        if tmp is not None and exc.args and isinstance(exc.args[0], str):
+            exc.args = (exc.args[0].replace(tmp, str(path)), *exc.args[1:])
+            if isinstance(exc, OutputError) and exc.path == tmp:
+                exc.path = str(path)
         raise
 
 

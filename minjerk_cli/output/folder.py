@@ -32,7 +32,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from minjerk_cli.errors import InputError, MinjerkError
-from minjerk_cli.output.files import OutputError, atomic_open, default_file_mode
+from minjerk_cli.output.files import OutputError, atomic_open, atomic_write
 
 try:
     import fcntl
@@ -620,27 +620,7 @@ def publish_single(path: Path, write: Callable[[Path], None], *, same_as: Path |
     check_target(path.parent)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
         raise OutputError.from_os(path, exc) from exc
-    tmp = Path(tmp_name)
-    try:
-        try:
-            os.fchmod(fd, default_file_mode(path))
-        finally:
-            os.close(fd)
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError) and (exc.filename is None or os.fspath(exc.filename) in (tmp_name, str(path))):
-            raise OutputError.from_os(path, exc) from exc
-        if isinstance(exc, MinjerkError) and exc.args and isinstance(exc.args[0], str):
-            exc.args = (exc.args[0].replace(tmp_name, str(path)), *exc.args[1:])
-            if isinstance(exc, OutputError) and exc.path == tmp_name:
-                exc.path = str(path)
-        raise
+    atomic_write(path, write)
     return path
