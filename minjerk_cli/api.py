@@ -245,11 +245,15 @@ class Trajectory:
         return self.score.batched(self.batch)
 
     # -- serializers --------------------------------------------------------
-    def written(self) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """Times, samples and derivatives that are written (the output grid when there is one)."""
+    def written(self, derivatives: bool = True) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray] | None]:
+        """Times, samples and derivatives that are written (the output grid when there is one).
+
+        With ``derivatives=False`` the third item is None, and derivatives
+        that were not made yet are not made.
+        """
         if self.output is not None:
-            return self.output.times, self.output.samples, self.output.derivatives
-        return self.times, self.result.samples, self.derivatives
+            return self.output.times, self.output.samples, self.output.derivatives if derivatives else None
+        return self.times, self.result.samples, self.derivatives if derivatives else None
 
     def report(self) -> dict:
         """The JSON report (what ``report.json`` holds), built from the typed objects.

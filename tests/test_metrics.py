@@ -345,3 +345,16 @@ def test_time_at_refuses_what_an_index_would():
         p.time_at(np.array([3, -102]))
     with pytest.raises(TypeError, match="integers"):
         p.time_at(np.array([True, False]))
+
+
+def test_writing_makes_the_derivatives_only_for_the_files_that_hold_them(tmp_path):
+    import minjerk_cli as mj
+
+    k = mj.Knots(times=[0, 1, 2], values=[[0.0, 1.0], [3.0, -2.0], [1.0, 0.5]], sample_period=0.001)
+    traj = mj.plan(k, method="exact")
+    traj.write(tmp_path / "a", plots=False)
+    assert traj.known_derivatives is None
+    assert (tmp_path / "a" / "trajectory.csv").read_text().splitlines()[0] == "time,j1,j2"
+    traj.write(tmp_path / "b", plots=False, derivatives=True)
+    assert traj.known_derivatives is not None
+    assert "j1_velocity" in (tmp_path / "b" / "trajectory.csv").read_text().splitlines()[0]

@@ -25,7 +25,7 @@ PLOT_POINTS = 2001
 def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivatives: bool = False,
                  ros_scale: float | None = None) -> None:
     """The trajectory alone on a text stream (``--out -``): CSV, or the ROS YAML."""
-    times, samples, derivs = traj.written()
+    times, samples, derivs = traj.written(derivatives or ros)
     if ros:
         from minjerk_cli.output.ros import write_ros_stream
         from minjerk_cli.robot import si_scale
@@ -52,7 +52,7 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
     from minjerk_cli.output.folder import OutputFolder, check_target
 
     table = traj.knots
-    times, samples, derivs = traj.written()
+    times, samples, derivs = traj.written(derivatives or ros)  # made only for the files that hold them
     check_target(outdir)
     if ros:
         from minjerk_cli.robot import si_scale
