@@ -111,7 +111,7 @@ def stages(knots: str, outdir: str) -> None:
     config = load_config()
     result = stage("  Problem.from_knots + exact.solve", lambda: exact.solve(Problem.from_knots(table), config))
     stage("  metrics.score (the differences tile by tile, none kept)", lambda: metrics.score(result))
-    stage("for comparison: metrics.differences (made only for --derivatives or plots)",
+    stage("for comparison: metrics.differences (made only for --derivatives, ROS output or plots)",
           lambda: metrics.differences(result.samples, result.problem.h))
     stage("traj.write(out, plots=False) (all of the below)", lambda: traj.write(outdir, plots=False))
     stage("  traj.report() (report.json content)", traj.report)

@@ -108,7 +108,6 @@ def _ceil_div(a: int, b: int) -> int:
     return -(-a // b)
 
 
-
 class _Layout:
     """The work views of one tile shape, built once for every tile of that shape.
 

@@ -209,13 +209,15 @@ class Problem:
         >>> float(p.time_at(3)), bool(p.time_at(1234) == p.times[1234])
         (0.003, True)
         """
+        index = np.asarray(index)
+        if index.size == 0:
+            return np.empty(index.shape)
+        if index.dtype.kind not in "iu":  # numpy's own rule for indices (no floats, no masks)
+            raise IndexError(f"time_at: sample indices must be integers, got {index.dtype}")
+        if index.min() < -(self.n + 1) or index.max() > self.n:
+            raise IndexError(f"time_at: a sample index outside -{self.n + 1}..{self.n}")
         if "times" in self.__dict__:
             return self.times[index]
-        index = np.asarray(index)
-        if index.dtype.kind not in "iu":
-            raise TypeError(f"time_at: sample indices must be integers, got {index.dtype}")
-        if index.size and (index.min() < -(self.n + 1) or index.max() > self.n):
-            raise IndexError(f"time_at: a sample index outside -{self.n + 1}..{self.n}")
         index = np.where(index < 0, index + self.n + 1, index)  # as an array counts from the end
         return clean_times(index.astype(np.float64) * self.h, self.n * self.h)
 

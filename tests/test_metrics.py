@@ -343,8 +343,15 @@ def test_time_at_refuses_what_an_index_would():
         p.time_at(101)
     with pytest.raises(IndexError, match="outside"):
         p.time_at(np.array([3, -102]))
-    with pytest.raises(TypeError, match="integers"):
-        p.time_at(np.array([True, False]))
+    for built in (False, True):  # the same answers before and after the grid of times exists
+        if built:
+            assert p.times.size == 101
+        assert p.time_at([]).shape == (0,) and p.time_at(np.array([], dtype=np.int64)).shape == (0,)
+        for bad in (np.array([True, False]), 1.5, np.array([2.0])):
+            with pytest.raises(IndexError, match="integers"):
+                p.time_at(bad)
+        with pytest.raises(IndexError, match="outside"):
+            p.time_at(101)
 
 
 def test_writing_makes_the_derivatives_only_for_the_files_that_hold_them(tmp_path):
@@ -355,6 +362,10 @@ def test_writing_makes_the_derivatives_only_for_the_files_that_hold_them(tmp_pat
     traj.write(tmp_path / "a", plots=False)
     assert traj.known_derivatives is None
     assert (tmp_path / "a" / "trajectory.csv").read_text().splitlines()[0] == "time,j1,j2"
+    # a refused ROS export fails before any derivative is made
+    with pytest.raises(mj.InputError, match="units"):
+        traj.write(tmp_path / "r", plots=False, ros=True)
+    assert traj.known_derivatives is None and not (tmp_path / "r").exists()
     traj.write(tmp_path / "b", plots=False, derivatives=True)
     assert traj.known_derivatives is not None
     assert "j1_velocity" in (tmp_path / "b" / "trajectory.csv").read_text().splitlines()[0]

@@ -17,7 +17,10 @@ __all__ = ["app", "main"]
 
 
 def main() -> None:
-    """Console-script entry point: usage errors and interrupts are one line, like every other error."""
+    """Run the tool (the console script starts in :func:`minjerk_cli._launch.main`, which calls this).
+
+    Usage errors and interrupts are one line, like every other error.
+    """
     try:
         status = app(prog_name="minjerk", standalone_mode=False)
     except KeyboardInterrupt:

@@ -8,8 +8,11 @@ the caller passes grid times already rounded to what the user wrote.
 
 The engine is polars (Rust CSV writer and parser; chosen by measurement, see
 ``bench/bench_csv.py``): about 0.3 s to write and to read 10^6 x 7 values,
-against 5 s for ``%.17g`` formatting in Python.  Without polars the module
-falls back to Python's ``repr`` (also shortest round-trip) and a row loop.
+against 5 s for ``%.17g`` formatting in Python.  Without polars, or when an
+address-space limit (``ulimit -v``) leaves it too little room (polars aborts
+the process on a failed allocation), the module falls back to Python's
+``repr`` (also shortest round-trip, but ``1e-05`` where polars writes
+``0.00001``) and a row loop: the same values, 15 to 40 times slower.
 
 Reading validates before it parses: UTF-8 (a leading BOM is allowed), a
 header row with unique, clean names and a ``time`` column.  The fast parser
@@ -36,7 +39,7 @@ from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.output.files import atomic_open
 from minjerk_cli.resources import address_space_room
 
-#: The CSV engine of the fast paths ("python" when polars is not installed).
+#: The CSV engine of the fast paths ("python" when polars is not installed; see :func:`_polars`).
 ENGINE = "polars"
 #: Rows formatted per write by the pure-Python paths: bounds the text buffer.
 CHUNK_ROWS = 1 << 16
@@ -92,7 +95,7 @@ def _polars(need: int = 0):
 
 
 def engine() -> str:
-    """The engine the fast paths use: ``"polars"`` or ``"python"``."""
+    """The engine the fast paths use: ``"polars"`` or ``"python"`` (for small data; see :func:`_polars`)."""
     return ENGINE if _polars() is not None else "python"
 
 

@@ -25,17 +25,18 @@ PLOT_POINTS = 2001
 def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivatives: bool = False,
                  ros_scale: float | None = None) -> None:
     """The trajectory alone on a text stream (``--out -``): CSV, or the ROS YAML."""
-    times, samples, derivs = traj.written(derivatives or ros)
     if ros:
         from minjerk_cli.output.ros import write_ros_stream
         from minjerk_cli.robot import si_scale
 
         scale = si_scale(traj.knots.units, ros_scale=ros_scale, source=traj.knots.source)
+        times, samples, derivs = traj.written()
         write_ros_stream(fh, times, samples, derivs, traj.knots.joints, scale=scale)
     else:
         from minjerk_cli.output.csv import write_rows
 
-        write_rows(fh, times, samples, traj.knots.joints, derivs if derivatives else None)
+        times, samples, derivs = traj.written(derivatives)
+        write_rows(fh, times, samples, traj.knots.joints, derivs)
 
 
 def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool = False, derivatives: bool = False,
@@ -52,7 +53,6 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
     from minjerk_cli.output.folder import OutputFolder, check_target
 
     table = traj.knots
-    times, samples, derivs = traj.written(derivatives or ros)  # made only for the files that hold them
     check_target(outdir)
     if ros:
         from minjerk_cli.robot import si_scale
@@ -60,6 +60,8 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
         scale = si_scale(table.units, ros_scale=ros_scale, source=table.source)
     # serialize the report first: a non-finite figure fails before any file exists
     report_text = to_json(traj.report(), source=str(outdir / "report.json"))
+    # the derivatives are made only for the files that hold them (after every check above)
+    times, samples, derivs = traj.written(derivatives or ros)
     with OutputFolder(outdir) as folder:
         write_trajectory(folder.path("trajectory.csv"), times, samples, table.joints, derivs if derivatives else None)
         if ros:
