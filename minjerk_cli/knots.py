@@ -635,18 +635,26 @@ def _parse_limits(raw: Any, joints: tuple[str, ...], source: str) -> JointLimits
 # loaders
 
 
+def read_bytes(path: str | Path, expected: str, source: str | None = None) -> bytes:
+    """An input file's bytes, or an InputError naming it (``source``, default ``path``) and the reason."""
+    source = str(path) if source is None else source
+    try:
+        return Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"{source}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{source}: is a folder, expected {expected}") from None
+    except OSError as exc:
+        raise InputError(f"{source}: cannot read: {exc.strerror or exc}") from None
+
+
 def read_text(path: Path, expected: str = "a knot file (.yaml, .yml or .csv)") -> str:
     """A UTF-8 input file's text (a leading BOM dropped), or an InputError naming the file and the reason."""
+    data = read_bytes(path, expected)
     try:
-        return Path(path).read_text(encoding="utf-8-sig")  # a spreadsheet's CSV may start with a BOM
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, expected {expected}") from None
+        return data.decode("utf-8-sig")  # a spreadsheet's CSV may start with a BOM
     except UnicodeDecodeError as exc:
         raise InputError(f"{path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
 
 
 def parse_yaml(text: str, source: str) -> Any:

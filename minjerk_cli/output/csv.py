@@ -301,16 +301,10 @@ def read_trajectory(fh: IO[str], source: str):
 
 def read_trajectory_path(path: str | Path, source: str | None = None):
     """Read a trajectory CSV file (see :func:`read_trajectory_bytes`); ``source`` defaults to ``path``."""
+    from minjerk_cli.knots import read_bytes
+
     source = str(path) if source is None else source
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{source}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{source}: is a folder, expected a trajectory CSV") from None
-    except OSError as exc:
-        raise InputError(f"{source}: cannot read: {exc.strerror or exc}") from None
-    return read_trajectory_bytes(data, source)
+    return read_trajectory_bytes(read_bytes(path, "a trajectory CSV", source), source)
 
 
 def read_trajectory_bytes(data: bytes, source: str):
