@@ -1,4 +1,4 @@
-"""The scoring as it was before the tiled sweep of ``minjerk_cli.metrics``: whole-array numpy.
+"""The scoring as it was before the tiled sweep of ``minjerk_cli.core.metrics``: whole-array numpy.
 
 Kept only so ``bench_score.py`` can time it beside the current code on the same
 data; the figures it computes are the same ones (``score_samples`` returns them).
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from minjerk_cli.problem import discrete_cost
+from minjerk_cli.model.problem import discrete_cost
 
 
 def differences(samples: np.ndarray, h: float) -> dict[str, np.ndarray]:

@@ -105,9 +105,9 @@ def main() -> None:
     import numpy as np
 
     import minjerk_cli as mj
-    from minjerk_cli import metrics
+    from minjerk_cli.core import metrics
     from minjerk_cli.core.piecewise import DENSE_MAX, PiecewiseFactor, check_constraints
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
 
     print(f"## Batch of {args.tables:,} PUMA tables vs single plans\n")
     print("Command: `python bench/bench_batch.py " + " ".join(sys.argv[1:]) + "`\n")

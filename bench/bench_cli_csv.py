@@ -97,13 +97,14 @@ def stages(knots: str, outdir: str) -> None:
     stage("import polars", lambda: __import__("polars"))
     stage("import the CLI (typer app, minjerk_cli.cli)", lambda: __import__("minjerk_cli.cli"))
     stage("for comparison: import scipy.linalg (the exact solver no longer needs it)", lambda: __import__("scipy.linalg"))
-    from minjerk_cli import metrics
+    from minjerk_cli.core import metrics
     from minjerk_cli.api import plan
-    from minjerk_cli.assess import assess
-    from minjerk_cli.config import load_config
-    from minjerk_cli.knots import load_knots
-    from minjerk_cli.output.csv import read_trajectory_path, write_trajectory
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.api.assess import assess
+    from minjerk_cli.io.config import load_config
+    from minjerk_cli.io.knot_file import load_knots
+    from minjerk_cli.io.trajectory_csv import read_trajectory_path
+    from minjerk_cli.output.csv import write_trajectory
+    from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact
 
     table = stage("load_knots (1001 knots, YAML)", lambda: load_knots(knots))

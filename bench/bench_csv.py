@@ -170,7 +170,8 @@ def identity_report(tmp: Path, rows: int) -> list[list[str]]:
     import polars as pl
     import pyarrow.csv as pacsv
 
-    from minjerk_cli.output.csv import read_trajectory_path, write_trajectory
+    from minjerk_cli.io.trajectory_csv import read_trajectory_path
+    from minjerk_cli.output.csv import write_trajectory
 
     a = random_bits(rows)
     bits = a.view(np.uint64)
@@ -215,7 +216,8 @@ def main() -> None:
     import polars
     import pyarrow
 
-    from minjerk_cli.output.csv import read_trajectory, read_trajectory_path, write_trajectory
+    from minjerk_cli.io.trajectory_csv import read_trajectory, read_trajectory_path
+    from minjerk_cli.output.csv import write_trajectory
 
     print(f"# CSV engines, {args.rows:,} x 7 float64, {args.reps} repetitions\n")
     print_machine()

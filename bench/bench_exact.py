@@ -87,10 +87,10 @@ def child(args: argparse.Namespace) -> None:
 
     import numpy as np
 
-    from minjerk_cli.config import load_config
-    from minjerk_cli.knots import load_knots
+    from minjerk_cli.io.config import load_config
+    from minjerk_cli.io.knot_file import load_knots
     from minjerk_cli.output.csv import write_trajectory
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact
 
     def rss() -> int:
@@ -167,12 +167,12 @@ def breakdown(args: argparse.Namespace) -> None:
     t0 = time.perf_counter()
     import numpy as np  # noqa: F401
 
-    from minjerk_cli import metrics
+    from minjerk_cli.core import metrics
     from minjerk_cli.api import plan
-    from minjerk_cli.config import load_config
-    from minjerk_cli.knots import load_knots
+    from minjerk_cli.io.config import load_config
+    from minjerk_cli.io.knot_file import load_knots
     from minjerk_cli.output.csv import write_trajectory
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact
     stages = [("imports (numpy, minjerk_cli modules)", time.perf_counter() - t0)]
     path = Path(args.breakdown)

@@ -34,9 +34,9 @@ def child(samples: int, repeats: int, chunk: int | None) -> None:
     import numpy as np
 
     import minjerk_cli as mj
-    from minjerk_cli.config import defaults
+    from minjerk_cli.io.config import defaults
     from minjerk_cli.core import piecewise
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact
 
     if chunk:

@@ -40,9 +40,9 @@ TARGET_CLI_RATIO = 2.0
 
 
 def load(sample_period: float | None = None, sets: tuple[str, ...] = ()):
-    from minjerk_cli.config import load_config
-    from minjerk_cli.knots import load_knots
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.io.config import load_config
+    from minjerk_cli.io.knot_file import load_knots
+    from minjerk_cli.model.problem import Problem
 
     knots = load_knots(PUMA, sample_period=sample_period)
     config = load_config(SIMON, sets)
@@ -54,7 +54,7 @@ def load(sample_period: float | None = None, sets: tuple[str, ...] = ()):
 
 
 def part_a(args) -> tuple[str, dict]:
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact, network
 
     knots, config, _ = load()

@@ -64,9 +64,9 @@ def main() -> None:
     import numpy as np
 
     import minjerk_cli as mj
-    from minjerk_cli import metrics
-    from minjerk_cli.config import defaults
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.core import metrics
+    from minjerk_cli.io.config import defaults
+    from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact
 
     n = args.seconds * 1000

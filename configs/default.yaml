@@ -1,5 +1,5 @@
 # minjerk default configuration: every solver parameter that exists, with its default.
-# Generated from minjerk_cli/config.py (SCHEMA); tests keep this file identical to it.
+# Generated from minjerk_cli/io/config.py (SCHEMA); tests keep this file identical to it.
 # Use:  minjerk plan KNOTS --config FILE   (FILE may hold any subset of these keys)
 #       minjerk plan KNOTS --set section.key=value
 

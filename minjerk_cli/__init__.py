@@ -10,10 +10,12 @@ trajectory planning" (Robotics and Autonomous Systems, 1993).
 >>> traj.positions.shape
 (201, 2)
 
-The library (knots, problem, solvers, metrics, writers) never prints and
-never imports the command-line stack; ``minjerk_cli.cli`` is the thin Typer
-front end.  Names are imported on first use, so ``minjerk --help`` does not
-pay for numpy.
+The library is layered (``docs/architecture.md``): ``model`` (typed data
+and its validation), ``io`` (readers), ``core`` (numerics), ``solvers``,
+``api`` (orchestration: :func:`plan`, :func:`retime`), ``output``
+(serializers: :func:`write`, :func:`report`), ``batch`` (:func:`plan_many`)
+and ``cli``, the thin Typer front end; each imports only from below.  Names
+are imported here on first use, so ``import minjerk_cli`` stays cheap.
 """
 
 from __future__ import annotations
@@ -26,42 +28,61 @@ __version__ = "0.2.0"
 __all__ = [
     "BoundaryState",
     "Diagnostics",
+    "FolderBusyError",
     "InputError",
     "JointLimits",
     "Knots",
     "MinjerkError",
     "NumericalError",
+    "OutputError",
+    "Outcome",
     "Score",
     "Trajectory",
     "Violation",
     "load_knots",
     "methods",
     "plan",
+    "plan_many",
+    "report",
     "retime",
+    "write",
 ]
 
 _WHERE = {
-    "BoundaryState": "minjerk_cli.knots",
-    "JointLimits": "minjerk_cli.knots",
-    "Knots": "minjerk_cli.knots",
-    "load_knots": "minjerk_cli.knots",
-    "Diagnostics": "minjerk_cli.solvers.base",
+    "BoundaryState": "minjerk_cli.model.knots",
+    "Knots": "minjerk_cli.model.knots",
+    "JointLimits": "minjerk_cli.model.limits",
+    "Diagnostics": "minjerk_cli.model.result",
+    "Score": "minjerk_cli.model.score",
+    "Violation": "minjerk_cli.model.score",
+    "Trajectory": "minjerk_cli.model.trajectory",
+    "FolderBusyError": "minjerk_cli.errors",
     "InputError": "minjerk_cli.errors",
     "MinjerkError": "minjerk_cli.errors",
     "NumericalError": "minjerk_cli.errors",
-    "Score": "minjerk_cli.metrics",
-    "Violation": "minjerk_cli.metrics",
-    "Trajectory": "minjerk_cli.api",
-    "plan": "minjerk_cli.api",
-    "retime": "minjerk_cli.api",
+    "OutputError": "minjerk_cli.errors",
+    "load_knots": "minjerk_cli.io.knot_file",
+    "plan": "minjerk_cli.api.planner",
+    "retime": "minjerk_cli.api.retiming",
+    "report": "minjerk_cli.output.report",
+    "write": "minjerk_cli.output.writer",
+    "Outcome": "minjerk_cli.batch",
+    "plan_many": "minjerk_cli.batch",
 }
 
 if TYPE_CHECKING:
-    from minjerk_cli.api import Trajectory, plan, retime
-    from minjerk_cli.errors import InputError, MinjerkError, NumericalError
-    from minjerk_cli.knots import BoundaryState, JointLimits, Knots, load_knots
-    from minjerk_cli.metrics import Score, Violation
-    from minjerk_cli.solvers.base import Diagnostics
+    from minjerk_cli.api.planner import plan
+    from minjerk_cli.api.retiming import retime
+    from minjerk_cli.batch import Outcome, plan_many
+    from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError, NumericalError, OutputError
+    from minjerk_cli.io.knot_file import load_knots
+    from minjerk_cli.model.knots import BoundaryState, Knots
+    from minjerk_cli.model.limits import JointLimits
+    from minjerk_cli.model.result import Diagnostics
+    from minjerk_cli.model.score import Score, Violation
+    from minjerk_cli.model.trajectory import Trajectory
+    from minjerk_cli.output.report import report
+    from minjerk_cli.output.writer import write
 
 
 def methods() -> dict[str, Any]:

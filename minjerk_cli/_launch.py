@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import sys
 
+__all__ = ["main"]
+
 
 def main() -> None:
     """Load the command-line tool and run it (see :func:`minjerk_cli.cli.main`)."""

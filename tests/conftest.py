@@ -37,7 +37,7 @@ STENCIL = ((-2, -1), (-1, 2), (1, -2), (2, 1))
 
 def make_table(knot_index, values, h: float = 0.1, source: str = "test.yaml"):
     """A Knots table with knots at the given sample indices (values (L,) or (L, J))."""
-    from minjerk_cli.knots import Knots
+    from minjerk_cli.model.knots import Knots
 
     values = np.asarray(values, dtype=float)
     if values.ndim == 1:
@@ -50,7 +50,7 @@ def make_table(knot_index, values, h: float = 0.1, source: str = "test.yaml"):
 
 def make_problem(knot_index, values, h: float = 0.1):
     """The library's Problem for a table built by :func:`make_table`."""
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
 
     return Problem.from_knots(make_table(knot_index, values, h))
 

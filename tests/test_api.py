@@ -37,12 +37,11 @@ def test_documented_python_runs_as_written(doc, monkeypatch, tmp_path):
         exec(compile(code, f"{doc} example", "exec"), namespace)  # noqa: S102
 
 
-PUBLIC_MODULES = [
-    "minjerk_cli", "minjerk_cli.api", "minjerk_cli.knots", "minjerk_cli.problem", "minjerk_cli.metrics",
-    "minjerk_cli.config", "minjerk_cli.solvers", "minjerk_cli.core.linalg", "minjerk_cli.core.quadrature",
-    "minjerk_cli.splines.quintic", "minjerk_cli.resources", "minjerk_cli.output.files", "minjerk_cli.output.folder",
-    "minjerk_cli.robot",
-]
+#: Every module of the package except the command line's (whose docstrings describe commands, not code).
+PUBLIC_MODULES = sorted(
+    ".".join(("minjerk_cli", *p.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
+    for p in PACKAGE.rglob("*.py") if "cli" not in p.relative_to(PACKAGE).parts[:1] and p.stem != "__main__"
+)
 
 
 @pytest.mark.parametrize("name", PUBLIC_MODULES)
@@ -73,7 +72,7 @@ def test_plan_exact_equals_the_cli_csv_to_the_last_bit(minjerk, tmp_path):
 
 def test_write_produces_the_folder_plan_writes(minjerk, tmp_path):
     traj = mj.plan(mj.load_knots(PUMA), method="exact", knots_file=str(PUMA))
-    written = traj.write(tmp_path / "lib", plots=False)
+    written = mj.write(traj, tmp_path / "lib", plots=False)
     assert sorted(p.name for p in written) == ["report.json", "trajectory.csv"]
     r = minjerk(["plan", PUMA, "--solver", "exact", "--out", tmp_path / "cli", "--no-plots", "-q"], tmp_path)
     assert r.returncode == 0, r.stderr
@@ -236,9 +235,11 @@ def test_batch_refuses_bad_values_and_single_table_serializers():
     with pytest.raises(mj.InputError, match=r"values\[1\]\[3\]\[2\]: expected a finite number, got inf"):
         mj.plan(k, method="exact", values=bad)
     batch = mj.plan(k, method="exact", values=np.stack([k.values, k.values]))
-    with pytest.raises(mj.InputError, match=r"report\(\): a batch of 2 tables has no single report; index it"):
-        batch.report()
-    assert batch[1].report()["joints"][0]["cost"] == pytest.approx(batch[0].report()["joints"][0]["cost"])
+    with pytest.raises(mj.InputError, match=r"report: a batch of 2 tables has no single report; index it"):
+        mj.report(batch)
+    with pytest.raises(mj.InputError, match=r"folder: a batch of 2 tables has no single folder; index it"):
+        mj.write(batch, "unused")
+    assert mj.report(batch[1])["joints"][0]["cost"] == pytest.approx(mj.report(batch[0])["joints"][0]["cost"])
 
 
 # ---------------------------------------------------------------------------
@@ -272,9 +273,9 @@ def test_solvers_import_no_other_solver_nor_metrics_nor_output():
         mods = imports_of(path)
         own = f"minjerk_cli.solvers.{path.stem}"
         assert not {m for m in mods if m in names and m != own}, path
-        assert not any(m.startswith(("minjerk_cli.metrics", "minjerk_cli.output", "minjerk_cli.api",
+        assert not any(m.startswith(("minjerk_cli.core.metrics", "minjerk_cli.output", "minjerk_cli.api",
                                      "minjerk_cli.cli")) for m in mods), path
-        assert "minjerk_cli.knots.seconds" not in mods, path
+        assert "minjerk_cli.model.grid.seconds" not in mods, path
 
 
 def test_core_prints_nothing_and_matplotlib_only_in_plotting():
@@ -284,7 +285,7 @@ def test_core_prints_nothing_and_matplotlib_only_in_plotting():
             continue
         text = path.read_text(encoding="utf-8")
         assert not re.search(r"^\s*print\(", text, flags=re.M), rel
-        if rel.as_posix() != "output/plots.py":
+        if rel.parts[:2] != ("output", "plots"):
             assert not any(m.startswith("matplotlib") for m in imports_of(path)), rel
 
 
@@ -303,14 +304,14 @@ def test_a_batch_member_has_its_own_diagnostics():
     batch = mj.plan(k, method="tolerance", values=values)
     single = mj.plan(mj.Knots(times=k.times, values=values[1], sample_period=k.sample_period, joints=k.joints,
                               tolerance=k.tolerance), method="tolerance")
-    assert batch[1].report()["solver_info"]["knots_on_bound"] == single.report()["solver_info"]["knots_on_bound"]
+    assert mj.report(batch[1])["solver_info"]["knots_on_bound"] == mj.report(single)["solver_info"]["knots_on_bound"]
     net = mj.plan(mj.load_knots(PUMA), method="network", values=values, restarts=0)
     assert len(net[2].diagnostics.distance_to_optimum) == 6
-    assert len(net[2].report()["solver_info"]["tolerance_units"]) == 6
+    assert len(mj.report(net[2])["solver_info"]["tolerance_units"]) == 6
 
 
 def test_joint_limits_built_by_hand_are_checked():
-    from minjerk_cli.knots import JointLimits
+    from minjerk_cli.model.limits import JointLimits
 
     inf = np.inf
     with pytest.raises(mj.InputError, match=r"limits\.velocity: has 1 values but the table has 2 joints"):
@@ -320,7 +321,7 @@ def test_joint_limits_built_by_hand_are_checked():
 
 
 def test_knots_yaml_keeps_boundary_states(tmp_path):
-    from minjerk_cli.knots import knots_yaml
+    from minjerk_cli.output.knots_yaml import knots_yaml
 
     k = mj.Knots(**GOOD, start={"velocity": [5.0, 0.0]})
     path = tmp_path / "k.yaml"

@@ -24,7 +24,7 @@ from conftest import PUMA, ROOT
 from typer.testing import CliRunner
 
 from minjerk_cli.cli import app
-from minjerk_cli.config import defaults
+from minjerk_cli.io.config import defaults
 
 JOINTS6 = [f"j{i}" for i in range(1, 7)]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -292,7 +292,7 @@ def test_problem_too_large_for_memory_is_refused_before_allocating(minjerk, writ
 
 def test_problem_too_large_uses_the_machines_memory(monkeypatch, tmp_path):
     """The estimate compares with the memory available; a small machine refuses a fine grid of PUMA."""
-    from minjerk_cli import api
+    from minjerk_cli.api import planner as api
 
     monkeypatch.setattr(api, "available_memory", lambda: 1 << 30)
     out = tmp_path / "out"

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from conftest import PUMA
 
-from minjerk_cli import metrics
-from minjerk_cli.compare import compare
-from minjerk_cli.config import defaults
+from minjerk_cli.api.compare import compare
+from minjerk_cli.core.quadrature import continuous_cost
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import load_knots
-from minjerk_cli.problem import Problem
+from minjerk_cli.io.config import defaults
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem, discrete_cost
 from minjerk_cli.splines.quintic import QuinticSpline
 
 
@@ -29,7 +29,7 @@ def test_rows_use_one_metric(puma_comparison):
         for m in c.methods:
             plan = c.plans[m]
             # the headline cost is the same discrete sum for every method, recomputed here
-            assert row[m]["cost"] == pytest.approx(metrics.discrete_cost(plan.result.samples, plan.problem.h)[j])
+            assert row[m]["cost"] == pytest.approx(discrete_cost(plan.result.samples, plan.problem.h)[j])
         expected = 100 * (row["trig"]["cost"] - row["exact"]["cost"]) / row["trig"]["cost"]
         assert row["decrease_percent"] == pytest.approx(expected)
         paper = 100 * (row["trig"]["cost_continuous"] - row["exact"]["cost"]) / row["trig"]["cost_continuous"]
@@ -62,12 +62,12 @@ def test_a_baseline_is_required():
 def test_quintic_discrete_cost_tends_to_its_continuous_cost():
     table = load_knots(PUMA)
     spline = QuinticSpline(table.times, table.values)
-    exact = metrics.continuous_cost(spline)
+    exact = continuous_cost(spline)
     gaps = []
     periods = (0.5, 0.1, 0.02, 0.005)
     for h in periods:
         problem = Problem.from_knots(load_knots(PUMA, sample_period=h))
-        gaps.append(np.max(np.abs(metrics.discrete_cost(spline(problem.times), h) / exact - 1)))
+        gaps.append(np.max(np.abs(discrete_cost(spline(problem.times), h) / exact - 1)))
     assert all(b < a for a, b in zip(gaps, gaps[1:], strict=False))
     # first order in h (the quintic's jerk jumps at the rest ends, which the stencil smears)
     assert all(g < 0.5 * h for g, h in zip(gaps, periods, strict=True))

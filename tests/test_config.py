@@ -8,9 +8,10 @@ import pytest
 import yaml
 from conftest import ROOT
 
-from minjerk_cli import config as config_module
-from minjerk_cli.config import SCHEMA, apply_set, default_yaml, defaults, load_config, merge
+from minjerk_cli.cli.common import exit_status
 from minjerk_cli.errors import InputError
+from minjerk_cli.io import config as config_module
+from minjerk_cli.io.config import SCHEMA, apply_set, default_yaml, defaults, load_config, merge
 
 DEFAULT_FILE = ROOT / "configs" / "default.yaml"
 SIMON_FILE = ROOT / "configs" / "simon1993.yaml"
@@ -193,7 +194,7 @@ def test_bad_set(assignment, pattern):
     message = str(info.value)
     assert "\n" not in message
     assert re.search(pattern, message), message
-    assert info.value.exit_code == 2
+    assert exit_status(type(info.value)) == 2
 
 
 BAD_FILES = {

@@ -20,15 +20,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from minjerk_cli.cli.common import exit_status
 from minjerk_cli.errors import InputError, NumericalError
-from minjerk_cli.output.csv import (
-    header,
-    read_trajectory,
-    read_trajectory_bytes,
-    read_trajectory_path,
-    write_rows,
-    write_trajectory,
-)
+from minjerk_cli.io.trajectory_csv import read_trajectory_bytes, read_trajectory_path
+from minjerk_cli.output.csv import header, write_rows, write_trajectory
 
 EXTREMES = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 2.225073858507201e-308,
             1.7976931348623157e308, -1.7976931348623157e308, 1e-7, 1e-5, 1e15, 1e16, 0.1, 1 / 3,
@@ -84,11 +79,10 @@ finite = st.floats(allow_nan=False, allow_infinity=False, allow_subnormal=True, 
 def test_round_trip_is_bit_identical(table):
     joints = joints_of(table.shape[1] - 1)
     text = stream_text(table[:, 0], table[:, 1:], joints)
-    for times, values, names in (read_trajectory_bytes(text.encode(), "s"),
-                                 read_trajectory(io.StringIO(text), "s")):
-        assert names == joints
-        assert_same_bits(times, table[:, 0])
-        assert_same_bits(values, table[:, 1:])
+    times, values, names = read_trajectory_bytes(text.encode(), "s")
+    assert names == joints
+    assert_same_bits(times, table[:, 0])
+    assert_same_bits(values, table[:, 1:])
     # and Python's float reads the same text to the same bits (the text is standard decimal)
     parsed = np.array([[float(c) for c in line.split(",")] for line in text.splitlines()[1:]])
     assert_same_bits(parsed, table)
@@ -201,7 +195,7 @@ def test_non_finite_refused_before_writing(tmp_path, where, column, line, bad):
                rf"{re.escape(repr(float(bad)))} at sample {line - 2} .*nothing written")
     with pytest.raises(NumericalError, match=pattern) as info:
         write_trajectory(target, times, samples, ("j1", "j2"), derivs)
-    assert info.value.exit_code == 3
+    assert exit_status(type(info.value)) == 3
     assert list(tmp_path.iterdir()) == []  # no target, no temporary
     raw = io.BytesIO()
     fh = io.TextIOWrapper(raw, encoding="utf-8")
@@ -277,17 +271,7 @@ GOOD = b"time,a,b\n0,1,2\n0.5,3,4\n"
 def test_reader_refusals(data, pattern):
     with pytest.raises(InputError, match=pattern) as info:
         read_trajectory_bytes(data, "f.csv")
-    assert "\n" not in str(info.value) and info.value.exit_code == 2
-    # a text stream goes through the same checks (decoded text where it decodes)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        text = None
-    if text is not None:
-        with pytest.raises(InputError, match=pattern):
-            read_trajectory(io.StringIO(text, newline=""), "f.csv")
-    with pytest.raises(InputError, match=pattern):
-        read_trajectory(io.TextIOWrapper(io.BytesIO(data), encoding="utf-8-sig", newline=""), "f.csv")
+    assert "\n" not in str(info.value) and exit_status(type(info.value)) == 2
 
 
 def test_non_utf8_through_a_file(tmp_path):
@@ -296,11 +280,6 @@ def test_non_utf8_through_a_file(tmp_path):
     want = rf"^{re.escape(str(path))}: line 1: not UTF-8: byte 0xe9 at byte offset 5"
     with pytest.raises(InputError, match=want):
         read_trajectory_path(path)
-    with open(path, encoding="utf-8-sig", newline="") as fh, pytest.raises(InputError, match=want):
-        read_trajectory(fh, str(path))
-    # a text stream of already-decoded text cannot carry undecodable bytes unnoticed
-    with pytest.raises(InputError, match=r"^s: line 2: not UTF-8"):
-        read_trajectory(io.StringIO("time,a\n0,\udcff\n"), "s")
 
 
 def test_missing_file_and_folder(tmp_path):
@@ -329,21 +308,17 @@ def test_reader_accepts(data, tmp_path):
     assert_same_bits(values, [[1.0, 2.0], [3.0, 4.0]])
     path = tmp_path / "f.csv"
     path.write_bytes(data)
-    for got in (read_trajectory_path(path),
-                read_trajectory(io.TextIOWrapper(io.BytesIO(data), encoding="utf-8"), "f.csv")):
-        assert_same_bits(got[0], times) and got[2] == joints
-        assert_same_bits(got[1], values)
+    got = read_trajectory_path(path)
+    assert_same_bits(got[0], times) and got[2] == joints
+    assert_same_bits(got[1], values)
 
 
 def test_bom_through_every_entry_point(tmp_path):
     path = tmp_path / "bom.csv"
     path.write_bytes(b"\xef\xbb\xbf" + "time,épaule\n0,1\n1,2\n".encode())
     assert read_trajectory_path(path)[2] == ("épaule",)
-    with open(path, encoding="utf-8") as fh:  # the BOM reaches the reader
-        assert read_trajectory(fh, "b")[2] == ("épaule",)
-    with open(path, encoding="utf-8-sig") as fh:
-        assert read_trajectory(fh, "b")[2] == ("épaule",)
-    assert read_trajectory(io.StringIO("\ufefftime,a\n0,1\n1,2\n"), "b")[2] == ("a",)
+    assert read_trajectory_bytes(path.read_bytes(), "b")[2] == ("épaule",)
+    assert read_trajectory_bytes("\ufefftime,a\n0,1\n1,2\n".encode(), "b")[2] == ("a",)
     with pytest.raises(InputError, match=r"control character U\+FEFF"):  # only at the very start
         read_trajectory_bytes(b"time,\xef\xbb\xbfa\n0,1\n1,2\n", "b")
 
@@ -417,10 +392,13 @@ def test_blank_lines_keep_line_numbers_in_a_large_file(large_file):
 
 @pytest.fixture
 def no_polars(monkeypatch):
-    import minjerk_cli.output.csv as module
+    import minjerk_cli.io.csv_engine as engine
+    import minjerk_cli.io.trajectory_csv as reader
+    import minjerk_cli.output.csv as writer
 
-    monkeypatch.setattr(module, "_polars", lambda need=0: None)
-    assert module.engine() == "python"
+    for module in (engine, reader, writer):
+        monkeypatch.setattr(module, "polars_or_none", lambda need=0: None)
+    assert engine.engine() == "python"
 
 
 def test_python_fallback_round_trips_and_refuses(no_polars, tmp_path):

@@ -74,11 +74,11 @@ def test_controller_cost_matches_a_plain_reference():
 def test_zigzag_measure_is_exact_for_an_alternating_component():
     k = mj.Knots(times=[0, 1.0, 2.0], values=[[0.0], [1.0], [0.0]], sample_period=0.01)
     smooth = mj.plan(k, method="quintic")
-    from minjerk_cli.problem import Problem
+    from minjerk_cli.model.problem import Problem
 
     samples = smooth.positions.copy()
     samples[10:-10, 0] += 1e-3 * (-1.0) ** np.arange(10, samples.shape[0] - 10)
-    from minjerk_cli.metrics import score_samples
+    from minjerk_cli.core.metrics import score_samples
 
     s = score_samples(Problem.from_knots(k), samples)
     assert s.zigzag_max[0] == pytest.approx(1e-3, rel=1e-6)

@@ -140,7 +140,8 @@ def test_fit_duration_writes_the_retimed_knots_its_trajectory_passes(minjerk, tm
 
 
 def test_knots_yaml_round_trips(tmp_path):
-    from minjerk_cli.knots import knots_yaml, load_knots
+    from minjerk_cli.io.knot_file import load_knots
+    from minjerk_cli.output.knots_yaml import knots_yaml
 
     for name in ("pick_place_limits.yaml", "unequal_spacing.yaml", "puma560.yaml"):
         table = load_knots(SAMPLE_KNOTS / name).with_tolerance(2.5)

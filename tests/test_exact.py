@@ -11,11 +11,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.interpolate import make_interp_spline
 
-from minjerk_cli.config import defaults
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import load_knots
-from minjerk_cli.metrics import discrete_cost
-from minjerk_cli.problem import Problem
+from minjerk_cli.io.config import defaults
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem, discrete_cost
 from minjerk_cli.solvers import exact, get_solver
 
 

@@ -30,6 +30,10 @@ from conftest import PUMA, SAMPLE_KNOTS
 from typer.testing import CliRunner
 
 import minjerk_cli as mj
+import minjerk_cli.api.compare
+import minjerk_cli.api.sweep
+import minjerk_cli.batch
+import minjerk_cli.cli.report
 from minjerk_cli.cli import app
 
 PICK = SAMPLE_KNOTS / "pick_place_limits.yaml"
@@ -503,27 +507,29 @@ def _raise(exc):
     return boom
 
 
+def _patch_plan(monkeypatch, replacement) -> None:
+    """Make every caller of the planner (the batch runner, compare, sweep) call ``replacement``."""
+    for module in (minjerk_cli.batch, minjerk_cli.api.compare, minjerk_cli.api.sweep):
+        monkeypatch.setattr(module, "plan", replacement)
+
+
 @pytest.mark.parametrize("exc, pattern", [
     (MemoryError(), r"puma560\.yaml: out of memory"),
     (OverflowError(34, "Numerical result out of range"), r"puma560\.yaml: numerical overflow"),
     (FloatingPointError("overflow encountered"), r"puma560\.yaml: numerical overflow"),
 ], ids=["memory", "overflow", "floating-point"])
 def test_memory_and_overflow_anywhere_are_exit_3_naming_the_file(tmp_path, monkeypatch, traj_csv, exc, pattern):
-    import minjerk_cli.api
-    import minjerk_cli.assess
-    import minjerk_cli.compare
-
     out = tmp_path / "o"
-    monkeypatch.setattr(minjerk_cli.api, "plan", _raise(exc))
+    _patch_plan(monkeypatch, _raise(exc))
     assert_one_error(invoke(["plan", PUMA, "--out", out]), 3, pattern)
     assert_one_error(invoke(["compare", PUMA, "--trig"]), 3, pattern)
     assert_one_error(invoke(["sweep", PUMA, "--set-range", "soft.knot_weight=1,2", "--out", out]), 3, pattern)
-    monkeypatch.setattr(minjerk_cli.assess, "assess", _raise(exc))
+    monkeypatch.setattr(minjerk_cli.cli.report, "assess", _raise(exc))
     assert_one_error(invoke(["report", traj_csv, "--knots", PUMA]), 3, r"puma\.csv: ")
     assert not out.exists()
     # a batch member: failed on its own line, the others complete
     monkeypatch.undo()
-    import minjerk_cli.cli.plan as cli_plan
+    import minjerk_cli.batch as cli_plan
 
     real = cli_plan.plan_file
     monkeypatch.setattr(cli_plan, "plan_file",
@@ -558,7 +564,7 @@ def test_a_plan_that_just_fits_ulimit_v_never_aborts(tmp_path):
         return
     assert_complete_set(out)
     # the file the Python writer made parses back to the plan's samples, bit for bit
-    from minjerk_cli.output.csv import read_trajectory_path
+    from minjerk_cli.io.trajectory_csv import read_trajectory_path
 
     times, values, joints = read_trajectory_path(out / "trajectory.csv")
     traj = mj.plan(mj.load_knots(PUMA, sample_period=1.6e-5), method="exact")
@@ -575,20 +581,22 @@ def test_a_plan_that_just_fits_ulimit_v_never_aborts(tmp_path):
 
 
 def test_the_csv_engine_stands_aside_when_an_address_space_limit_leaves_it_no_room(monkeypatch):
-    from minjerk_cli.output import csv as csv_module
+    from minjerk_cli.io import csv_engine as csv_module
+    from minjerk_cli.io.trajectory_csv import read_trajectory_bytes
+    from minjerk_cli.output.csv import write_rows
 
     monkeypatch.setattr(csv_module, "address_space_room", lambda: None)
-    assert csv_module._polars(1 << 40) is not None  # no limit: always the engine
+    assert csv_module.polars_or_none(1 << 40) is not None  # no limit: always the engine
     monkeypatch.setattr(csv_module, "address_space_room", lambda: 10 << 30)
-    assert csv_module._polars(1 << 20) is not None
-    assert csv_module._polars(10 << 30) is None  # the data alone would not fit
+    assert csv_module.polars_or_none(1 << 20) is not None
+    assert csv_module.polars_or_none(10 << 30) is None  # the data alone would not fit
     monkeypatch.setattr(csv_module, "address_space_room", lambda: 600 << 20)
-    assert csv_module._polars(0) is None  # nor the engine's threads
+    assert csv_module.polars_or_none(0) is None  # nor the engine's threads
     rng = np.random.default_rng(3)
     times, samples = np.arange(500) * 0.001, rng.normal(size=(500, 2)) * 10.0 ** rng.integers(-8, 8, (500, 2))
     buf = io.BytesIO()
-    csv_module.write_rows(buf, times, samples, ("a", "b"))  # through the Python writer
-    t, v, _ = csv_module.read_trajectory_bytes(buf.getvalue(), "x.csv")  # and the Python reader
+    write_rows(buf, times, samples, ("a", "b"))  # through the Python writer
+    t, v, _ = read_trajectory_bytes(buf.getvalue(), "x.csv")  # and the Python reader
     assert np.array_equal(t, times) and np.array_equal(v, samples)
 
 
@@ -721,7 +729,7 @@ def test_concurrent_runs_into_one_folder_never_mix(tmp_path):
 #: the members named "exits" and "killed" end the process planning them.
 DYING = textwrap.dedent("""
     import os, signal
-    import minjerk_cli.cli.plan as cli_plan
+    import minjerk_cli.batch as cli_plan
 
     real = cli_plan.plan_file
 
@@ -764,7 +772,7 @@ def test_a_batch_survives_workers_that_die(tmp_path):
 
 
 def test_an_unexpected_exception_fails_its_member_only(tmp_path, monkeypatch):
-    import minjerk_cli.cli.plan as cli_plan
+    import minjerk_cli.batch as cli_plan
 
     real = cli_plan.plan_file
 
@@ -966,9 +974,7 @@ def test_check_never_prints_non_finite_figures(tmp_path, traj_csv):
 
 
 def test_a_bug_is_one_line_unless_the_traceback_is_asked_for(tmp_path, monkeypatch):
-    import minjerk_cli.api
-
-    monkeypatch.setattr(minjerk_cli.api, "plan", _raise(TypeError("a bug")))
+    _patch_plan(monkeypatch, _raise(TypeError("a bug")))
     monkeypatch.delenv("MINJERK_TRACEBACK", raising=False)
     assert_one_error(invoke(["plan", PUMA, "--out", tmp_path / "o"]), 3,
                      r"puma560\.yaml: internal error: TypeError: a bug \(MINJERK_TRACEBACK=1 shows where\)$")

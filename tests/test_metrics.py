@@ -10,10 +10,12 @@ from conftest import PUMA, make_problem, ref_cost, ref_stencil
 from scipy.integrate import simpson
 from scipy.interpolate import make_interp_spline
 
-from minjerk_cli import metrics
-from minjerk_cli.config import defaults
-from minjerk_cli.knots import load_knots
-from minjerk_cli.problem import Problem
+import minjerk_cli as mj
+from minjerk_cli.core import metrics
+from minjerk_cli.core.quadrature import continuous_cost
+from minjerk_cli.io.config import defaults
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem, discrete_cost
 from minjerk_cli.solvers import exact
 
 # ---------------------------------------------------------------------------
@@ -24,7 +26,7 @@ from minjerk_cli.solvers import exact
 def test_discrete_cost_is_the_documented_sum(n, h):
     rng = np.random.default_rng(n)
     samples = rng.uniform(-50, 50, (n + 1, 3))
-    got = metrics.discrete_cost(samples, h)
+    got = discrete_cost(samples, h)
     assert got.shape == (3,)
     np.testing.assert_allclose(got, ref_cost(samples, h), rtol=1e-12)
 
@@ -33,21 +35,21 @@ def test_discrete_cost_at_half_second_is_four_times_eq20():
     rng = np.random.default_rng(1)
     samples = rng.uniform(-50, 50, (71, 6))
     eq20 = np.sum(ref_stencil(samples) ** 2, axis=0)
-    np.testing.assert_allclose(metrics.discrete_cost(samples, 0.5), 4.0 * eq20, rtol=1e-13)
+    np.testing.assert_allclose(discrete_cost(samples, 0.5), 4.0 * eq20, rtol=1e-13)
 
 
 def test_discrete_cost_scales_like_h_to_minus_five():
     rng = np.random.default_rng(2)
     samples = rng.uniform(-1, 1, (40, 2))
-    np.testing.assert_allclose(metrics.discrete_cost(samples, 0.01), metrics.discrete_cost(samples, 0.5) * 50.0**5,
+    np.testing.assert_allclose(discrete_cost(samples, 0.01), discrete_cost(samples, 0.5) * 50.0**5,
                                rtol=1e-12)
 
 
 def test_discrete_cost_of_rest_is_zero_and_keeps_trailing_axes():
-    assert not metrics.discrete_cost(np.full((30, 2), 3.0), 0.1).any()
+    assert not discrete_cost(np.full((30, 2), 3.0), 0.1).any()
     rng = np.random.default_rng(3)
     samples = rng.normal(size=(20, 2, 4))
-    got = metrics.discrete_cost(samples, 0.2)
+    got = discrete_cost(samples, 0.2)
     assert got.shape == (2, 4)
     np.testing.assert_allclose(got[1, 3], ref_cost(samples[:, 1, 3], 0.2), rtol=1e-12)
 
@@ -123,7 +125,7 @@ def test_continuous_cost_of_a_quintic_spline_matches_quadrature():
     zero = np.zeros(table.n_joints)
     ends = [(1, zero), (2, zero)]
     spline = make_interp_spline(table.times, table.values, k=5, bc_type=(ends, ends))
-    got = metrics.continuous_cost(SplineRep(spline, table.times))
+    got = continuous_cost(SplineRep(spline, table.times))
     assert got.shape == (6,)
     # composite Simpson on a fine grid, per knot interval (jerk^2 is smooth inside each)
     want = np.zeros(6)
@@ -134,7 +136,7 @@ def test_continuous_cost_of_a_quintic_spline_matches_quadrature():
     # the discrete cost of the fine-grid exact solution approaches it from below-ish: same scale
     fine = load_knots(PUMA, sample_period=0.01)
     samples = exact.solve(Problem.from_knots(fine), defaults()).samples
-    np.testing.assert_allclose(metrics.discrete_cost(samples, 0.01), got, rtol=0.05)
+    np.testing.assert_allclose(discrete_cost(samples, 0.01), got, rtol=0.05)
 
 
 def test_continuous_cost_of_a_cubic_is_analytic():
@@ -147,7 +149,7 @@ def test_continuous_cost_of_a_cubic_is_analytic():
             col = {0: t**3, 1: 3 * t**2, 2: 6 * t, 3: np.full_like(t, 6.0)}[nu]
             return np.stack([col, 2.0 * col], axis=-1)
 
-    np.testing.assert_allclose(metrics.continuous_cost(Cubic()), [36.0, 144.0], rtol=1e-13)
+    np.testing.assert_allclose(continuous_cost(Cubic()), [36.0, 144.0], rtol=1e-13)
 
 
 # ---------------------------------------------------------------------------
@@ -293,8 +295,6 @@ def test_sweep_work_arrays_start_on_cache_lines():
 
 
 def test_score_needs_no_grid_of_times_and_derivatives_wait_until_asked():
-    import minjerk_cli as mj
-
     k = mj.Knots(times=[0, 1, 2], values=[[0.0, 1.0], [3.0, -2.0], [1.0, 0.5]], sample_period=0.001)
     p = Problem.from_knots(k)
     s = metrics.score_samples(p, exact.solve(p, defaults()).samples)
@@ -324,7 +324,7 @@ def test_integer_samples_are_scored_as_floats():
 
 
 def test_clean_times_rounds_like_np_round_for_every_kind_of_input():
-    from minjerk_cli.problem import clean_times
+    from minjerk_cli.model.problem import clean_times
 
     rng = np.random.default_rng(7)
     for x in (rng.uniform(0, 1000, 1000), np.arange(10**5) * 0.001, np.array(0.123456789012345),
@@ -359,13 +359,13 @@ def test_writing_makes_the_derivatives_only_for_the_files_that_hold_them(tmp_pat
 
     k = mj.Knots(times=[0, 1, 2], values=[[0.0, 1.0], [3.0, -2.0], [1.0, 0.5]], sample_period=0.001)
     traj = mj.plan(k, method="exact")
-    traj.write(tmp_path / "a", plots=False)
+    mj.write(traj, tmp_path / "a", plots=False)
     assert traj.known_derivatives is None
     assert (tmp_path / "a" / "trajectory.csv").read_text().splitlines()[0] == "time,j1,j2"
     # a refused ROS export fails before any derivative is made
     with pytest.raises(mj.InputError, match="units"):
-        traj.write(tmp_path / "r", plots=False, ros=True)
+        mj.write(traj, tmp_path / "r", plots=False, ros=True)
     assert traj.known_derivatives is None and not (tmp_path / "r").exists()
-    traj.write(tmp_path / "b", plots=False, derivatives=True)
+    mj.write(traj, tmp_path / "b", plots=False, derivatives=True)
     assert traj.known_derivatives is not None
     assert "j1_velocity" in (tmp_path / "b" / "trajectory.csv").read_text().splitlines()[0]

@@ -21,12 +21,12 @@ import numpy as np
 import pytest
 from conftest import PUMA, ROOT, make_problem, ref_cost, ref_kkt, ref_stencil_matrix, run_minjerk
 
+import minjerk_cli as mj
 from minjerk_cli.api import plan as api_plan
-from minjerk_cli.config import load_config
 from minjerk_cli.errors import InputError, NumericalError
-from minjerk_cli.knots import load_knots
-from minjerk_cli.metrics import discrete_cost
-from minjerk_cli.problem import Problem
+from minjerk_cli.io.config import load_config
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem, discrete_cost
 from minjerk_cli.solvers import exact
 from minjerk_cli.solvers import network as nw
 
@@ -446,7 +446,7 @@ def test_puma_stopped_early_reports_true_knot_errors(puma):
     assert np.isfinite(samples).all()
     errors = samples[puma.knot_index] - puma.values
     assert np.abs(errors).max() > 1e-3  # really unconverged: the check below is not vacuous
-    joints = planned.report()["joints"]
+    joints = mj.report(planned)["joints"]
     for j, entry in enumerate(joints):
         assert entry["knot_error_max"] == pytest.approx(np.abs(errors[:, j]).max(), rel=1e-12)
         assert entry["knot_error_rms"] == pytest.approx(np.sqrt(np.mean(errors[:, j] ** 2)), rel=1e-12)

@@ -21,9 +21,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from minjerk_cli.errors import InputError, MinjerkError, NumericalError
+from minjerk_cli.cli.common import exit_status
+from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError, NumericalError, OutputError
 from minjerk_cli.output import files
-from minjerk_cli.output.files import OutputError, atomic_open, to_json, write_json, write_text
+from minjerk_cli.output.files import atomic_open, to_json, write_json, write_text
 from minjerk_cli.output.folder import (
     MANIFEST_NAME,
     MAX_NAME_BYTES,
@@ -194,7 +195,7 @@ def test_to_json_refuses_non_finite_with_its_key_path(value, text):
     with pytest.raises(NumericalError) as info:
         to_json(data, source="report.json")
     assert str(info.value) == f"report.json: joints[2].cost is {text}"
-    assert info.value.exit_code == 3
+    assert exit_status(type(info.value)) == 3
     with pytest.raises(NumericalError, match=r"^joints\[2\]\.cost is"):
         to_json(data)
 
@@ -262,7 +263,7 @@ def test_os_error_becomes_output_error_naming_the_file(tmp_path, monkeypatch, wh
     with pytest.raises(OutputError) as info:
         write_text(tmp_path / "trajectory.csv", "x\n")
     assert str(info.value) == f"{tmp_path / 'trajectory.csv'}: cannot write: {os.strerror(code)}"
-    assert info.value.exit_code == 3 and isinstance(info.value, MinjerkError) and info.value.errno == code
+    assert exit_status(type(info.value)) == 3 and isinstance(info.value, MinjerkError) and info.value.errno == code
     assert list(tmp_path.iterdir()) == []
     again = pickle.loads(pickle.dumps(info.value))  # crosses a batch's process pool intact
     assert (str(again), again.path, again.errno) == (str(info.value), info.value.path, code)
@@ -414,7 +415,7 @@ def test_check_target(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(InputError, match=r"file: exists and is not a folder$") as info:
         check_target(tmp_path / "file")
-    assert info.value.exit_code == 2
+    assert exit_status(type(info.value)) == 2
     with pytest.raises(InputError, match="is not a folder"):
         check_target(tmp_path / "file" / "sub")
 
@@ -597,12 +598,12 @@ def test_second_run_is_refused_while_the_first_writes(tmp_path, child):
     target = tmp_path / "minjerk-out" / "puma"
     release = tmp_path / "release"
     p = child(target, "hold", release)
-    with pytest.raises(InputError) as info:
+    with pytest.raises(FolderBusyError) as info:
         OutputFolder(target).__enter__()
     assert str(info.value) == f"{target}: another minjerk run is writing this folder"
-    assert info.value.exit_code == 2
+    assert exit_status(type(info.value)) == 2
     start = time.monotonic()
-    with pytest.raises(InputError):
+    with pytest.raises(FolderBusyError):
         OutputFolder(target, lock_timeout=0.3).__enter__()
     assert time.monotonic() - start >= 0.3
     threading.Timer(0.3, release.touch).start()
@@ -618,7 +619,7 @@ def test_two_folders_in_one_process_exclude_each_other(tmp_path):
     target = tmp_path / "puma"
     with OutputFolder(target) as out:
         write_text(out.path("report.json"), "1")
-        with pytest.raises(InputError, match="another minjerk run"):
+        with pytest.raises(FolderBusyError, match="another minjerk run"):
             OutputFolder(target).__enter__()
     with OutputFolder(target):
         pass
@@ -633,7 +634,7 @@ def test_publish_single_writes_and_refuses_the_input(tmp_path):
     src.write_text("input")
     with pytest.raises(InputError) as info:
         publish_single(src, lambda p: p.write_text("x"), same_as=src)
-    assert str(info.value) == f"{src}: the output would overwrite the input" and info.value.exit_code == 2
+    assert str(info.value) == f"{src}: the output would overwrite the input" and exit_status(type(info.value)) == 2
     (tmp_path / "alias.csv").symlink_to(src)
     with pytest.raises(InputError, match="would overwrite the input"):
         publish_single(tmp_path / "alias.csv", lambda p: p.write_text("x"), same_as=src)

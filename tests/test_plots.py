@@ -1,13 +1,14 @@
-"""The PNG plots of ``minjerk_cli.output.plots``.
+"""The PNG plots of the package ``minjerk_cli.output.plots``.
 
-The figures are checked through their artists (built by the module's own
-figure builders, without rendering where possible) and the written files
+The figures are checked through their artists (built by the figure modules'
+own builders, without rendering where possible) and the written files
 through their PNG signature and decoded size.  The trajectory is the quintic
 spline through the PUMA 560 knots of Simon (1993), Table 1.
 """
 
 from __future__ import annotations
 
+import ast
 import subprocess
 import sys
 import textwrap
@@ -18,6 +19,7 @@ import numpy as np
 import pytest
 
 from minjerk_cli.output import plots as P
+from minjerk_cli.output.plots import _canvas, compare, plan, sweep
 
 PUMA_KNOTS = np.array([[10, 15, 45, 5, 10, 6], [60, 25, 180, 20, 30, 40], [75, 30, 200, 60, -40, 80],
                        [130, -45, 120, 110, -60, 70], [110, -55, 15, 20, 10, -10], [100, -70, -10, 60, 50, 10],
@@ -44,26 +46,29 @@ def data():
 
 
 def limits(**given):
-    from minjerk_cli.knots import JointLimits
+    """Joint limits as the plots read them: the five per-joint arrays of ``JointLimits``, nothing else.
 
+    A plain namespace, not ``JointLimits`` itself: the plots package depends on
+    no model type, only on these attribute names.
+    """
     fields = {"position_min": -INF, "position_max": INF, "velocity": INF, "acceleration": INF, "jerk": INF}
     arrays = {k: np.full(6, v, dtype=float) for k, v in fields.items()}
     for key, (j, value) in given.items():
         arrays[key][j] = value
-    return JointLimits(**arrays)
+    return SimpleNamespace(**arrays)
 
 
 def joint_figure(data, units="deg", title="PUMA", **extra):
     """The reusable joint figure of plot_plan, built but not rendered."""
-    Figure, Canvas, _ = P._mpl()
-    plan = P._PlanData(joints=JOINTS, units=units, title=title, **data, **extra)
-    return P._JointFigure(plan, Figure, Canvas), plan
+    Figure, Canvas, _ = _canvas._mpl()
+    plan_data = plan._PlanData(joints=JOINTS, units=units, title=title, **data, **extra)
+    return plan._JointFigure(plan_data, Figure, Canvas), plan_data
 
 
 def overview_figure(data, **extra):
-    Figure, Canvas, _ = P._mpl()
-    plan = P._PlanData(joints=JOINTS, units="deg", title="PUMA", **data, **extra)
-    return P._overview_figure(plan, Figure, Canvas)
+    Figure, Canvas, _ = _canvas._mpl()
+    plan_data = plan._PlanData(joints=JOINTS, units="deg", title="PUMA", **data, **extra)
+    return plan._overview_figure(plan_data, Figure, Canvas)
 
 
 def png_size(path: Path) -> tuple[int, int]:
@@ -155,6 +160,53 @@ def test_no_pyplot_and_no_matplotlib_until_used():
     assert proc.returncode == 0, proc.stderr
 
 
+def test_importing_the_plots_package_imports_no_matplotlib():
+    """The package and every module in it import matplotlib (and PIL) only when a figure is made."""
+    code = textwrap.dedent("""
+        import importlib, pkgutil, sys
+        import minjerk_cli.output.plots as plots
+        names = [m.name for m in pkgutil.iter_modules(plots.__path__, plots.__name__ + ".")]
+        assert len(names) >= 5, names
+        for name in names:
+            importlib.import_module(name)
+        loaded = sorted(m for m in sys.modules if m.split(".")[0] in ("matplotlib", "PIL"))
+        assert not loaded, loaded
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+
+
+def imports(path: Path) -> list[tuple[str, int, bool]]:
+    """(module, line, inside a function) of every import statement of a source file."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    lazy = {id(node) for func in ast.walk(tree) if isinstance(func, (ast.FunctionDef, ast.AsyncFunctionDef))
+            for node in ast.walk(func)}
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(alias.name, node.lineno, id(node) in lazy) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            assert node.level == 0, f"{path.name}:{node.lineno}: relative import"
+            out.append((node.module, node.lineno, id(node) in lazy))
+    return out
+
+
+def test_plots_modules_import_no_project_module_but_files_and_errors():
+    """The canvas imports no other module of the package; no module imports a project module but the
+    package's own, ``output.files`` and ``errors``; inside functions only matplotlib and PIL are imported."""
+    package = Path(P.__file__).parent
+    project = {"minjerk_cli.output.files", "minjerk_cli.errors"}
+    for path in sorted(package.glob("*.py")):
+        for mod, line, inside_function in imports(path):
+            where = f"{path.name}:{line} imports {mod}"
+            heavy = mod.split(".")[0] in ("matplotlib", "PIL")
+            assert heavy == inside_function, where
+            if mod.startswith("minjerk_cli"):
+                sibling = mod.startswith(f"{P.__name__}.")
+                assert mod in project or sibling, where
+                assert not (sibling and path.stem == "_canvas"), where
+
+
 # ---------------------------------------------------------------------------
 # joint figure content
 
@@ -224,7 +276,7 @@ def test_violations_are_marked_in_red(data):
     assert y[0] < 0
     note = jf.notes["velocity"]
     assert "velocity limit exceeded" in note.get_text() and "deg/s" in note.get_text()
-    assert note.get_color() == P._ALERT
+    assert note.get_color() == plan._ALERT
     assert jf.notes["position"].get_text() == ""
     assert len(jf.marks["position"].get_xdata()) == 0
     jf.update(1)
@@ -241,14 +293,14 @@ def test_unconverged_joints_are_marked(data):
     jf, _ = joint_figure(data, unconverged=flags)
     jf.update(2)
     assert "(NOT CONVERGED)" in jf.joint_title.get_text()
-    assert jf.joint_title.get_color() == P._ALERT
+    assert jf.joint_title.get_color() == plan._ALERT
     jf.update(0)
     assert "(NOT CONVERGED)" not in jf.joint_title.get_text()
     assert jf.joint_title.get_color() == "black"
     axes = [ax for ax in overview_figure(data, unconverged=flags).axes if ax.get_visible()]
     marked = [ax.title.get_text() for ax in axes if "(NOT CONVERGED)" in ax.title.get_text()]
     assert marked == ["j3 (NOT CONVERGED)"]
-    assert axes[2].title.get_color() == P._ALERT and axes[0].title.get_color() == "black"
+    assert axes[2].title.get_color() == plan._ALERT and axes[0].title.get_color() == "black"
 
 
 def test_moved_knots_are_drawn_beside_the_knots(data):
@@ -287,7 +339,7 @@ def test_user_text_is_never_mathtext(tmp_path):
 
 def test_background_reuse_gives_the_same_pixels_as_a_fresh_figure(data):
     """Rendering joint 2 after joints 0 and 1 must not leave anything of them behind."""
-    with P._mpl()[2]:
+    with _canvas._mpl()[2]:
         reused, _ = joint_figure(data, limits=limits(velocity=(0, 25.0)))
         for j in (0, 1):
             reused.render(j)
@@ -329,13 +381,13 @@ def test_decimation_keeps_extremes_knots_and_ends_exactly():
 def test_plan_data_decimates_every_joint_and_keeps_its_peaks():
     d = puma(200_001)
     d["derivatives"]["jerk"][77_777, 4] = 1e6  # a spike on one joint only
-    plan = P._PlanData(joints=JOINTS, units="deg", title="", **d)
+    plan_data = plan._PlanData(joints=JOINTS, units="deg", title="", **d)
     for j in range(6):
-        x, y = plan.line("jerk", j)
+        x, y = plan_data.line("jerk", j)
         assert x.size <= P.MAX_POINTS + KNOT_TIMES.size
         col = d["derivatives"]["jerk"][:, j]
         assert y.max() == col.max() and y.min() == col.min()
-    assert plan.line("jerk", 4)[1].max() == 1e6
+    assert plan_data.line("jerk", 4)[1].max() == 1e6
 
 
 # ---------------------------------------------------------------------------
@@ -343,9 +395,9 @@ def test_plan_data_decimates_every_joint_and_keeps_its_peaks():
 
 
 def sweep_figure(values, cost, rms, worst, units="deg"):
-    Figure, Canvas, rc = P._mpl()
+    Figure, Canvas, rc = _canvas._mpl()
     with rc:
-        fig = P._sweep_figure(Figure, Canvas, "network.gain", values, cost, rms, worst, ["j1", "j2"], units)
+        fig = sweep._sweep_figure(Figure, Canvas, "network.gain", values, cost, rms, worst, ["j1", "j2"], units)
         fig.canvas.draw()
     return fig
 
@@ -402,9 +454,9 @@ def compare_figure(n_joints: int):
     pos = np.tile(d["positions"], reps)[:, :n_joints]
     derivs = {q: np.tile(v, reps)[:, :n_joints] for q, v in d["derivatives"].items()}
     methods = {"a": {"position": pos, **derivs}, "b": {"position": pos + 1, **derivs}}
-    Figure, Canvas, rc = P._mpl()
+    Figure, Canvas, rc = _canvas._mpl()
     with rc:
-        return P._compare_figure(Figure, Canvas, d["times"], methods, KNOT_TIMES,
+        return compare._compare_figure(Figure, Canvas, d["times"], methods, KNOT_TIMES,
                                  np.tile(PUMA_KNOTS, reps)[:, :n_joints], [f"q{j}" for j in range(n_joints)], "mm")
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import PUMA, make_problem, ref_stencil, ref_stencil_matrix
 
-from minjerk_cli import api as api_module
+from minjerk_cli.api import planner as api_module
 from minjerk_cli.errors import NumericalError
-from minjerk_cli.knots import load_knots
-from minjerk_cli.problem import Problem, jerk_stencil
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem, jerk_stencil
 
 
 def equal_table(n_knots: int, m: int, joints: int = 2, seed: int = 0) -> Problem:

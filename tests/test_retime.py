@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from scipy.interpolate import make_interp_spline
 
 import minjerk_cli.core.retime as retime_module
-from minjerk_cli.core.retime import RetimeOutcome, jerk_cost_gradient, retime, snap_to_grid
+from minjerk_cli.core.retime import RetimeOutcome, jerk_cost_gradient, retime
+from minjerk_cli.core.snap import snap_to_grid
 from minjerk_cli.errors import InputError
 
 PUMA_VALUES = np.array([

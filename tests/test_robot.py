@@ -10,7 +10,6 @@ limit violations of the report.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os
@@ -25,10 +24,10 @@ import pytest
 import yaml
 from conftest import PUMA, SAMPLE_KNOTS, run_minjerk
 
-from minjerk_cli.knots import load_knots
-from minjerk_cli.limits import duration_step
-from minjerk_cli.output.csv import read_trajectory
-from minjerk_cli.resample import resample
+from minjerk_cli.api.fit import duration_step
+from minjerk_cli.core.resample import resample
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.io.trajectory_csv import read_trajectory_bytes, read_trajectory_path
 from minjerk_cli.splines.quintic import QuinticSpline
 
 LIMITS = SAMPLE_KNOTS / "pick_place_limits.yaml"
@@ -420,10 +419,9 @@ def test_resample_command_matches_the_library(exact_puma, work):
     assert "71 -> 351 samples" in r.stderr and "C4 quintic spline" in r.stderr
     lines = r.stdout.splitlines()
     assert len(lines) == 352 and lines[0] == "time,j1,j2,j3,j4,j5,j6"
-    with open(out / "trajectory.csv") as fh:
-        times, values, _ = read_trajectory(fh, "t.csv")
+    times, values, _ = read_trajectory_path(out / "trajectory.csv")
     want = resample(times, values, 0.1)
-    got_t, got_v, _ = read_trajectory(io.StringIO(r.stdout), "<stdout>")
+    got_t, got_v, _ = read_trajectory_bytes(r.stdout.encode(), "<stdout>")
     np.testing.assert_array_equal(got_v, want.samples)
     np.testing.assert_allclose(got_t, want.times, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(got_v[::5], values)  # planned samples kept exactly
@@ -500,7 +498,7 @@ def test_report_lists_every_limit_violation(variant, work):
 def test_limit_peaks_scale_with_the_duration():
     """A sanity check of the scaling fit_duration relies on: doubling T halves v, quarters a."""
     from minjerk_cli.api import plan as plan_lib
-    from minjerk_cli.config import defaults
+    from minjerk_cli.io.config import defaults
 
     table = load_knots(LIMITS)
     a = plan_lib(table, "exact", config=defaults()).score

@@ -16,19 +16,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from minjerk_cli import robot
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import JointLimits
-from minjerk_cli.robot import (
-    DescribedJoint,
-    from_si,
-    is_joint_trajectory,
-    merge_limits,
-    read_joint_limits,
-    read_joint_trajectory,
-    read_urdf,
-    si_scale,
-)
+from minjerk_cli.io import limits as io_limits
+from minjerk_cli.io import moveit, ros, units
+from minjerk_cli.io import urdf as io_urdf
+from minjerk_cli.io.limits import merge_limits
+from minjerk_cli.io.moveit import read_joint_limits
+from minjerk_cli.io.ros import is_joint_trajectory, read_joint_trajectory
+from minjerk_cli.io.units import from_si, si_scale
+from minjerk_cli.io.urdf import read_urdf
+from minjerk_cli.model.limits import DescribedJoint, JointLimits
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_knots"
 PUMA_URDF = SAMPLES / "puma560.urdf"
@@ -113,7 +110,7 @@ def test_from_si_refuses_unknown_units():
         from_si("inch", source="k.yaml")
 
 
-@given(st.sampled_from(sorted(robot._UNITS)), st.floats(-1e6, 1e6))
+@given(st.sampled_from(sorted(units._UNITS)), st.floats(-1e6, 1e6))
 def test_from_si_inverts_si_scale(units, value):
     assert value * si_scale(units) * from_si(units) == pytest.approx(value, rel=1e-15, abs=1e-300)
 
@@ -277,13 +274,14 @@ def test_moveit_bad_files(write, body, pattern):
 
 def test_yaml_goes_through_the_one_parse_function(write, monkeypatch):
     seen = []
-    real = robot._parse_yaml
+    real = moveit.load
 
     def spy(text, source):
         seen.append(source)
         return real(text, source)
 
-    monkeypatch.setattr(robot, "_parse_yaml", spy)
+    monkeypatch.setattr(moveit, "load", spy)
+    monkeypatch.setattr(ros, "load", spy)
     read_joint_limits(PUMA_MOVEIT)
     read_joint_trajectory(PUMA_ROS)
     assert seen == [str(PUMA_MOVEIT), str(PUMA_ROS)]
@@ -473,8 +471,8 @@ def test_ros1_and_ros2_time_fields_give_the_same_table(write):
 
 @given(st.integers(0, 10**6), st.integers(0, 10**9 - 1))
 def test_ros1_and_ros2_time_agree(sec, nano):
-    assert robot._time({"sec": sec, "nanosec": nano}, "f", "t") == robot._time({"secs": sec, "nsecs": nano}, "f", "t")
-    assert robot._time({"sec": sec, "nanosec": nano}, "f", "t") == pytest.approx(sec + nano * 1e-9, rel=1e-15)
+    assert ros._time({"sec": sec, "nanosec": nano}, "f", "t") == ros._time({"secs": sec, "nsecs": nano}, "f", "t")
+    assert ros._time({"sec": sec, "nanosec": nano}, "f", "t") == pytest.approx(sec + nano * 1e-9, rel=1e-15)
 
 
 def test_start_and_end_states_come_from_the_first_and_last_points(write):
@@ -580,15 +578,20 @@ def test_is_joint_trajectory():
 
 
 def test_docstring_examples_run():
-    result = doctest.testmod(robot, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 8 and result.failed == 0
+    attempted = 0
+    for module in (units, io_urdf, moveit, ros, io_limits):
+        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0, module.__name__
+        attempted += result.attempted
+    assert attempted >= 8
 
 
-def test_module_is_a_pure_library():
-    tree = ast.parse(Path(robot.__file__).read_text(encoding="utf-8"))
+@pytest.mark.parametrize("module", [units, io_urdf, moveit, ros, io_limits], ids=lambda m: m.__name__)
+def test_module_is_a_pure_library(module):
+    tree = ast.parse(Path(module.__file__).read_text(encoding="utf-8"))
     imported = {alias.name.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.Import)
                 for alias in node.names}
     imported |= {node.module.split(".")[0] for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module}
     assert not imported & {"typer", "rich", "click"}
     assert not [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", None) == "print"]
-    assert sorted(robot.__all__) == robot.__all__ and all(hasattr(robot, name) for name in robot.__all__)
+    assert sorted(module.__all__) == module.__all__ and all(hasattr(module, name) for name in module.__all__)

@@ -17,9 +17,11 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from minjerk_cli import safe_yaml
+from minjerk_cli import messages
 from minjerk_cli.errors import InputError
-from minjerk_cli.safe_yaml import MAX_DEPTH, brief, load
+from minjerk_cli.io import yaml as safe_yaml
+from minjerk_cli.io.yaml import MAX_DEPTH, load
+from minjerk_cli.messages import brief
 
 HAVE_LIBYAML = bool(getattr(yaml, "__with_libyaml__", False))
 
@@ -464,17 +466,21 @@ def test_long_knot_file_as_fast_as_csafeloader():
 
 
 def test_import_is_light():
-    code = ("import sys, minjerk_cli.safe_yaml as s; "
+    code = ("import sys, minjerk_cli.io.yaml as s; "
             "print(sorted(m for m in ('typer', 'rich', 'yaml', 'numpy') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 
 
 def test_public_api_and_docstring_examples():
-    assert safe_yaml.__all__ == ["MAX_ALIASES", "MAX_DEPTH", "MAX_NODES", "brief", "load"]
+    assert safe_yaml.__all__ == ["MAX_ALIASES", "MAX_DEPTH", "MAX_NODES", "load"]
     assert (safe_yaml.MAX_DEPTH, safe_yaml.MAX_ALIASES, safe_yaml.MAX_NODES) == (64, 10_000, 1_000_000)
-    result = doctest.testmod(safe_yaml, optionflags=doctest.ELLIPSIS)
-    assert result.attempted >= 8 and result.failed == 0
+    attempted = 0
+    for module in (safe_yaml, messages):
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert result.failed == 0
+        attempted += result.attempted
+    assert attempted >= 8
 
 
 # ---------------------------------------------------------------------------

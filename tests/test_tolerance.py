@@ -25,14 +25,13 @@ from conftest import PUMA, make_table, ref_cost, ref_kkt, ref_stencil, ref_stenc
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from minjerk_cli import metrics
-from minjerk_cli.config import defaults
+from minjerk_cli.core import metrics
 from minjerk_cli.core.piecewise import PiecewiseFactor
-from minjerk_cli.core.quadrature import continuous_gram
+from minjerk_cli.core.quadrature import continuous_cost, continuous_gram
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import load_knots
-from minjerk_cli.metrics import continuous_cost, discrete_cost
-from minjerk_cli.problem import Problem
+from minjerk_cli.io.config import defaults
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem, discrete_cost
 from minjerk_cli.solvers import get_solver
 from minjerk_cli.splines.quintic import QuinticSpline
 

@@ -11,18 +11,14 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from minjerk_cli import metrics, solvers
-from minjerk_cli.config import defaults
-from minjerk_cli.knots import load_knots
-from minjerk_cli.problem import Problem
+from minjerk_cli import solvers
+from minjerk_cli.core import metrics
+from minjerk_cli.core.quadrature import continuous_cost
+from minjerk_cli.io.config import defaults
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem
 from minjerk_cli.splines.quintic import QuinticSpline
-from minjerk_cli.splines.trig import (
-    DEFAULT_FOURTH,
-    DEFAULT_TAU_END,
-    TrigSpline,
-    end_matrix_condition,
-    segment_maps,
-)
+from minjerk_cli.splines.trig import DEFAULT_FOURTH, DEFAULT_TAU_END, TrigSpline, end_matrix_condition, segment_maps
 
 PUMA = Path(__file__).resolve().parents[1] / "sample_knots" / "puma560.yaml"
 #: Simon (1993) Table 2, "minimum jerk trigonometric" column (reference/simon1993.yaml).
@@ -264,8 +260,8 @@ def test_no_coordinate_step_lowers_the_cost(puma, fourth, tau_end):
 @given(knot_tables())
 def test_never_below_the_continuous_optimum(table):
     times, values = table
-    trig = metrics.continuous_cost(TrigSpline(times, values))
-    quintic = metrics.continuous_cost(QuinticSpline(times, values))
+    trig = continuous_cost(TrigSpline(times, values))
+    quintic = continuous_cost(QuinticSpline(times, values))
     assert np.all(trig >= quintic * (1 - 1e-9))
 
 
@@ -274,7 +270,7 @@ def test_never_below_the_continuous_optimum(table):
 
 
 def test_puma_matches_table2(puma):
-    cost = metrics.continuous_cost(TrigSpline(puma.times, puma.values))
+    cost = continuous_cost(TrigSpline(puma.times, puma.values))
     np.testing.assert_allclose(cost, TABLE2_TRIG, rtol=0.15)
 
 
@@ -283,7 +279,7 @@ def test_metrics_quadrature_is_exact_enough(puma, fourth, tau_end):
     """metrics.continuous_cost (20-point Gauss per interval) to 1e-12 relative."""
     s = TrigSpline(puma.times, puma.values, tau_end=tau_end, fourth=fourth)
     fine = fine_cost(s)
-    np.testing.assert_allclose(metrics.continuous_cost(s), fine, rtol=1e-12)
+    np.testing.assert_allclose(continuous_cost(s), fine, rtol=1e-12)
     # and the closed-form Gram integral agrees with both
     np.testing.assert_allclose(s.jerk_cost(), fine, rtol=1e-10)
 
@@ -293,7 +289,7 @@ def test_metrics_quadrature_is_exact_enough(puma, fourth, tau_end):
 def test_metrics_quadrature_on_random_tables(table):
     times, values = table
     s = TrigSpline(times, values)
-    np.testing.assert_allclose(metrics.continuous_cost(s), fine_cost(s, pieces=8), rtol=1e-12)
+    np.testing.assert_allclose(continuous_cost(s), fine_cost(s, pieces=8), rtol=1e-12)
 
 
 # ---------------------------------------------------------------------------

@@ -8,8 +8,10 @@ from typing import Annotated, Optional
 
 import typer
 
+from minjerk_cli.api.assess import COST_KINDS, Criteria, assess, check
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import EXIT_FAILED, JointLimitsOption, UrdfOption, handle_errors, read_trajectory_input
+from minjerk_cli.errors import InputError
 
 
 @app.command("check")
@@ -26,9 +28,6 @@ def check_command(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No 'ok' line when everything holds.")] = False,
 ) -> None:
     """Check a trajectory against knots and limits: exit 0 when every criterion holds, 1 (one line per failure) when not."""
-    from minjerk_cli.assess import COST_KINDS, Criteria, assess, check
-    from minjerk_cli.errors import InputError
-
     if cost_kind not in COST_KINDS:
         raise InputError(f"--cost {cost_kind!r}: expected one of {', '.join(COST_KINDS)}")
     criteria = Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind)

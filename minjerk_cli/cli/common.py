@@ -1,7 +1,10 @@
-"""Shared pieces of the commands: error handling, consoles, tables, output folders.
+"""Shared pieces of the commands: error handling, exit statuses, consoles, tables, output folders.
 
 Exit statuses: 0 success; 1 a check failed or a batch had failures; 2 bad
-input (file, field, option); 3 numerical failure (divergence, lost accuracy).
+input (file, field, option) or an output folder another run is writing; 3
+numerical or resource trouble (divergence, lost accuracy, memory, a file
+that cannot be written); 130 interrupted.  They are chosen here, from the
+type of the library's exception (:func:`exit_status`).
 """
 
 from __future__ import annotations
@@ -18,10 +21,17 @@ from typing import Annotated, Any, Optional
 import typer
 from typer.exceptions import TyperException
 
-from minjerk_cli.errors import MinjerkError
+from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.io.trajectory_csv import read_trajectory_bytes, read_trajectory_path
+from minjerk_cli.output.files import to_json
+from minjerk_cli.output.folder import child_folder, safe_folder_name
+from minjerk_cli.output.tables import check_finite, printable, to_csv, to_markdown
 from minjerk_cli.output.tables import compact as fmt
+from minjerk_cli.solvers import get_solver, methods_with
 
 EXIT_FAILED = 1
+EXIT_INPUT = 2
 EXIT_NUMERICAL = 3
 #: A discrete method whose controller cost exceeds its Eq. (20) cost by more than this is warned about.
 CONTROLLER_EXCESS = 0.10
@@ -48,6 +58,22 @@ MESSAGE_LIMIT = 400
 EXIT_INTERRUPTED = 130
 
 
+def exit_status(error: type) -> int:
+    """The exit status for an error of type ``error``: 2 for what the user can change or retry, else 3.
+
+    Examples
+    --------
+    >>> from minjerk_cli.errors import FolderBusyError, InputError, OutputError
+    >>> exit_status(InputError), exit_status(FolderBusyError), exit_status(OutputError), exit_status(MemoryError)
+    (2, 2, 3, 3)
+    """
+    if issubclass(error, KeyboardInterrupt):
+        return EXIT_INTERRUPTED
+    if issubclass(error, (InputError, FolderBusyError)):
+        return EXIT_INPUT
+    return EXIT_NUMERICAL
+
+
 def fail(message: str, code: int) -> None:
     """Print one line on stderr and exit with ``code``.
 
@@ -55,8 +81,6 @@ def fail(message: str, code: int) -> None:
     text, an escape sequence from a file name or a knot file's ``name`` is
     shown escaped, never acted on.
     """
-    from minjerk_cli.output.tables import printable
-
     sys.stderr.write(f"minjerk: error: {printable(message, MESSAGE_LIMIT)}\n")
     sys.stderr.flush()
     raise typer.Exit(code)
@@ -64,8 +88,6 @@ def fail(message: str, code: int) -> None:
 
 def _warning_line(message, category) -> str:
     """A library warning as one ``minjerk: warning:`` line (no source lines, no paths)."""
-    from minjerk_cli.output.tables import printable
-
     return f"minjerk: warning: {category.__name__}: {printable(message, 300)}\n"
 
 
@@ -129,8 +151,6 @@ def handle_errors(func: Callable) -> Callable:
 
         try:
             if kwargs.get("out") == "":
-                from minjerk_cli.errors import InputError
-
                 raise InputError("--out '': an empty path; give a file or folder name (or '-' for stdout)")
             with warnings.catch_warnings():
                 warnings.showwarning = lambda message, category, *rest, **kw: held.append(
@@ -147,7 +167,7 @@ def handle_errors(func: Callable) -> Callable:
             flag = OPTION_FOR.get(exc.keyword or "")
             if flag and flag not in message:
                 message += f" (option {flag})"
-            fail(message, exc.exit_code)
+            fail(message, exit_status(type(exc)))
         except MemoryError:
             fail(_named(subject, "out of memory; use a larger sample period or fewer samples"), EXIT_NUMERICAL)
         except ArithmeticError as exc:  # a float overflow Python raises instead of returning inf
@@ -201,8 +221,6 @@ def controller_warnings(traj) -> list[str]:
     """A warning when the samples carry jerk Eq. (20) does not see (a zig-zag), naming the joints."""
     import numpy as np
 
-    from minjerk_cli.solvers import get_solver
-
     if not get_solver(traj.method).capabilities.discrete:
         return []
     score = traj.score
@@ -220,8 +238,6 @@ def controller_warnings(traj) -> list[str]:
 
 def default_outdir(knots_path: Path) -> Path:
     """``minjerk-out/<knot file stem>/`` (the stem made a safe folder name)."""
-    from minjerk_cli.output.folder import child_folder, safe_folder_name
-
     return child_folder(Path("minjerk-out"), safe_folder_name(knots_path.stem))
 
 
@@ -233,8 +249,6 @@ def metrics_table(title: str, score, joints: Sequence[str], units: str, violatio
     from rich import box
     from rich.markup import escape
     from rich.table import Table
-
-    from minjerk_cli.output.tables import printable
 
     title, units = printable(title), printable(units or "")
     unit = units or "units"
@@ -300,8 +314,6 @@ FORMATS = ("table", "csv", "json", "markdown")
 def check_format(name: str, allowed: Sequence[str] = FORMATS) -> None:
     """Refuse an unknown ``--format`` before any work."""
     if name not in allowed:
-        from minjerk_cli.errors import InputError
-
         raise InputError(f"--format {name!r}: expected one of {', '.join(allowed)}")
 
 
@@ -311,9 +323,6 @@ def read_trajectory_input(path: str):
     Returns ``(times, values, columns, source)``; bad input raises InputError
     (a closed or empty standard input, bytes that are not UTF-8 included).
     """
-    from minjerk_cli.errors import InputError
-    from minjerk_cli.output.csv import read_trajectory_bytes, read_trajectory_path
-
     if path == "-":
         stream = getattr(sys.stdin, "buffer", None)
         try:
@@ -341,17 +350,12 @@ ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar
 
 def load_table(knots: Path, sample_period: float | None, duration: float | None, tolerance: float | None):
     """The knot table with the command's overrides and optional band."""
-    from minjerk_cli.knots import load_knots
-
     table = load_knots(knots, sample_period=sample_period, duration=duration)
     return table.with_tolerance(tolerance) if tolerance is not None else table
 
 
 def plan_options(solver: str, tolerance: float | None) -> None:
     """Refuse flag combinations a method cannot honour, naming the flags, before any work."""
-    from minjerk_cli.errors import InputError
-    from minjerk_cli.solvers import get_solver, methods_with
-
     spec = get_solver(solver)
     if tolerance is not None and not spec.capabilities.tolerance_bands:
         raise InputError(f"--tolerance: the {solver} solver does not use tolerance bands; "
@@ -364,9 +368,6 @@ def emit_table(fmt_name: str, columns: Sequence[str], rows: Sequence[Sequence[An
     The text is made (and every number checked finite) before anything is
     printed: a NaN or an infinity is exit 3 with nothing on stdout.
     """
-    from minjerk_cli.output.files import to_json
-    from minjerk_cli.output.tables import check_finite, to_csv, to_markdown
-
     if fmt_name == "csv":
         sys.stdout.write(to_csv(columns, rows, "<stdout>"))
     elif fmt_name == "json":

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from minjerk_cli.api.compare import compare
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     ConfigOption,
@@ -21,8 +22,15 @@ from minjerk_cli.cli.common import (
     handle_errors,
     load_table,
     network_progress,
+    plan_options,
     warn,
 )
+from minjerk_cli.errors import InputError
+from minjerk_cli.io.config import load_config
+from minjerk_cli.output.files import to_json, write_text
+from minjerk_cli.output.folder import OutputFolder, check_target
+from minjerk_cli.output.plots import plot_compare
+from minjerk_cli.output.tables import printable, to_csv
 
 
 @app.command("compare")
@@ -43,31 +51,19 @@ def compare_command(
     tolerance: ToleranceOption = None,
 ) -> None:
     """Compare a solver with the trig spline (and the quintic) per joint, as in the paper's Table 2."""
-    from minjerk_cli.cli.common import plan_options
-    from minjerk_cli.compare import compare
-    from minjerk_cli.config import load_config
-    from minjerk_cli.output.files import to_json, write_text
-    from minjerk_cli.output.tables import to_csv
-
     check_format(fmt_name)
     if not (trig or quintic):
-        from minjerk_cli.errors import InputError
-
         raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
     config = load_config(config_file, sets or ())
     plan_options(solver, None)
     outdir = Path(out) if out is not None else None
     if outdir is not None:
-        from minjerk_cli.output.folder import check_target
-
         check_target(outdir)
     table = load_table(knots, sample_period, duration, tolerance)
     with network_progress(not quiet) as progress:
         result = compare(table, config, solver, trig=trig, quintic=quintic, progress=progress)
     columns, rows, data = result.flat_columns(), result.flat_rows(), result.to_dict()
     if outdir is not None:
-        from minjerk_cli.output.folder import OutputFolder
-
         # every text is made (and every number checked finite) before the folder is touched;
         # compare.json goes in last and marks a complete set
         csv_text = to_csv(columns, rows, str(outdir / "compare.csv"))
@@ -75,8 +71,6 @@ def compare_command(
         with OutputFolder(outdir, marker="compare.json") as folder:
             write_text(folder.path("compare.csv"), csv_text)
             if plots:
-                from minjerk_cli.output.plots import plot_compare
-
                 series = {m: {"position": p.result.samples, **p.derivatives} for m, p in result.plans.items()}
                 plot_compare(folder.path("compare.png"), result.plans[result.baseline].times, series, table.times,
                              table.values, table.joints, table.units)
@@ -98,8 +92,6 @@ def _rich_table(result, out: Path | None):
     from rich.console import Group
     from rich.markup import escape as markup
     from rich.table import Table
-
-    from minjerk_cli.output.tables import printable
 
     def escape(text: str) -> str:  # neither rich markup nor terminal control sequences from the knot file
         return markup(printable(text))

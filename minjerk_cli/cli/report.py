@@ -9,15 +9,22 @@ from typing import Annotated, Optional
 
 import typer
 
+from minjerk_cli.api.assess import assess
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     JointLimitsOption,
     UrdfOption,
+    check_format,
     console,
     handle_errors,
     metrics_table,
     read_trajectory_input,
 )
+from minjerk_cli.errors import InputError
+from minjerk_cli.output.files import to_json
+from minjerk_cli.output.folder import publish_single
+from minjerk_cli.output.report import report
+from minjerk_cli.output.tables import printable
 
 
 @app.command("report")
@@ -31,25 +38,17 @@ def report_command(
     out: Annotated[Optional[str], typer.Option("--out", "-o", metavar="PATH", help="Also write the JSON report to this file.")] = None,
 ) -> None:
     """Score a trajectory CSV against knots: jerk cost, knot errors, end derivatives, peaks, limits."""
-    from minjerk_cli.assess import assess
-    from minjerk_cli.cli.common import check_format
-    from minjerk_cli.output.files import to_json
-    from minjerk_cli.output.folder import publish_single
-    from minjerk_cli.output.tables import printable
-
     check_format(fmt_name, ("table", "json"))
     if out is not None:
         # --out must not replace any input: the knot file and robot descriptions as well as the trajectory
         for given in (knots, urdf, joint_limits):
             if given is not None and Path(out).exists() and Path(given).exists() and os.path.samefile(out, given):
-                from minjerk_cli.errors import InputError
-
                 raise InputError(f"{out}: the output would overwrite the input", keyword="out")
     times, values, columns, source = read_trajectory_input(trajectory)
     traj = assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits)
     # a figure that is not finite is refused (exit 3) naming where it would have gone
     shown = str(out) if out is not None else "<stdout>" if fmt_name == "json" else source
-    text = to_json(traj.report(), source=shown)
+    text = to_json(report(traj), source=shown)
     if out is not None:
         publish_single(Path(out), lambda tmp: tmp.write_text(text, encoding="utf-8"),
                        same_as=None if trajectory == "-" else Path(trajectory))

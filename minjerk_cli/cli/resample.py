@@ -8,8 +8,13 @@ from typing import Annotated
 
 import typer
 
+from minjerk_cli.api.assess import sample_period, trajectory_columns
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import handle_errors, read_trajectory_input
+from minjerk_cli.core.resample import resample
+from minjerk_cli.errors import InputError
+from minjerk_cli.output.csv import write_rows, write_trajectory
+from minjerk_cli.output.folder import publish_single
 
 
 @app.command("resample")
@@ -23,18 +28,11 @@ def resample_command(
     """Resample a trajectory with a C4 quintic spline through its samples (method on stderr)."""
     import numpy as np
 
-    from minjerk_cli.assess import sample_period, trajectory_columns
-    from minjerk_cli.output.csv import write_rows, write_trajectory
-    from minjerk_cli.output.folder import publish_single
-    from minjerk_cli.resample import resample
-
     times, values, columns, source = read_trajectory_input(trajectory)
     sample_period(times, source)
     keep = trajectory_columns(columns)
     joints = tuple(columns[i] for i in keep)
     if not joints:
-        from minjerk_cli.errors import InputError
-
         raise InputError.at(source, "header", "no joint columns besides time")
     result = resample(times, np.ascontiguousarray(values[:, keep]), period, option="--period")
     extra = result.derivatives if derivatives else None

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from minjerk_cli.api.sweep import SweepResult, parse_range, sweep
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     ConfigOption,
@@ -21,8 +22,14 @@ from minjerk_cli.cli.common import (
     fmt,
     handle_errors,
     load_table,
+    plan_options,
     warn,
 )
+from minjerk_cli.io.config import load_config
+from minjerk_cli.output.files import to_json, write_text
+from minjerk_cli.output.folder import OutputFolder, check_target
+from minjerk_cli.output.plots import plot_sweep
+from minjerk_cli.output.tables import printable, to_csv
 
 
 @app.command("sweep")
@@ -43,13 +50,6 @@ def sweep_command(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table (the files are still written).")] = False,
 ) -> None:
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
-    from minjerk_cli.cli.common import plan_options
-    from minjerk_cli.config import load_config
-    from minjerk_cli.output.files import to_json, write_text
-    from minjerk_cli.output.folder import OutputFolder, check_target
-    from minjerk_cli.output.tables import to_csv
-    from minjerk_cli.sweep import SweepResult, parse_range, sweep
-
     check_format(fmt_name)
     config = load_config(config_file, sets or ())
     section, key, values = parse_range(set_range)
@@ -67,8 +67,6 @@ def sweep_command(
     with OutputFolder(outdir, marker="sweep.json") as folder:
         write_text(folder.path("sweep.csv"), csv_text)
         if plots:
-            from minjerk_cli.output.plots import plot_sweep
-
             plot_sweep(folder.path("sweep.png"), result.key, result.values, result.cost, result.knot_error_rms,
                        result.knot_error_max, result.joints, result.units)
         write_text(folder.path("sweep.json"), json_text)
@@ -84,8 +82,6 @@ def _rich_table(result, outdir: Path):
     from rich import box
     from rich.markup import escape as markup
     from rich.table import Table
-
-    from minjerk_cli.output.tables import printable
 
     def escape(text: str) -> str:  # neither rich markup nor terminal control sequences from the knot file
         return markup(printable(text))

@@ -6,3 +6,5 @@ quadratic and knot bands (:mod:`.bounded`), equilibration and banded storage
 (:mod:`.linalg`) and exact quadrature of continuous forms
 (:mod:`.quadrature`).  Nothing here prints, formats or knows about reports.
 """
+
+__all__: list[str] = []

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from minjerk_cli.errors import InputError, NumericalError
-from minjerk_cli.problem import Problem
+from minjerk_cli.model.problem import Problem
 
 __all__ = ["bounded_quadratic", "bands", "on_bound", "BoundKnot", "BOUND_RTOL"]
 

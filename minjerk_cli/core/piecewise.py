@@ -33,7 +33,7 @@ import numpy as np
 
 from minjerk_cli.core.linalg import band_storage, ruiz_scale
 from minjerk_cli.errors import NumericalError
-from minjerk_cli.problem import Problem
+from minjerk_cli.model.problem import Problem
 
 __all__ = ["PiecewiseFactor", "check_constraints", "GREEN_AT_4", "CONSTRAINT_RTOL"]
 

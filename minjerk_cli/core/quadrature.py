@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from minjerk_cli.solvers.base import Continuous
+    from minjerk_cli.model.result import Continuous
 
 __all__ = ["GAUSS_NODES", "continuous_cost", "continuous_gram"]
 

@@ -10,8 +10,7 @@ built here with :func:`scipy.interpolate.make_interp_spline`.
 * :func:`retime` -- knot times that minimize the jerk cost at a fixed
   duration (``"jerk"``), the duration under velocity, acceleration and jerk
   limits (``"time"``), or a weighted mix of both (``"time-jerk"``).
-* :func:`snap_to_grid` -- knot times moved onto a sample grid for the
-  methods that live on one.
+Putting the result on a sample grid is :mod:`minjerk_cli.core.snap`'s work.
 
 Pure numerics: no file I/O, no printing.
 """
@@ -23,8 +22,6 @@ import time as _time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
-from scipy.optimize import minimize
 
 from minjerk_cli.errors import InputError, NumericalError
 
@@ -35,7 +32,6 @@ __all__ = [
     "RetimeOutcome",
     "jerk_cost_gradient",
     "retime",
-    "snap_to_grid",
 ]
 
 #: The objectives :func:`retime` knows.
@@ -112,6 +108,8 @@ class RetimeOutcome:
 
 def _spline(times: np.ndarray, values: np.ndarray):
     zero = np.zeros(values.shape[1])
+    from scipy.interpolate import make_interp_spline  # scipy loads on first use: `minjerk --help` stays quick
+
     return make_interp_spline(times, values, k=5, bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
 
 
@@ -515,6 +513,8 @@ def _optimize_jerk(t0, durations, values):
         grad_z = total * share * sm * (grad_d - np.dot(sm, grad_d))
         return cost / scale[0], grad_z / scale[0]
 
+    from scipy.optimize import minimize
+
     res = minimize(fun, z0, jac=True, method="BFGS", options={"gtol": 1e-8, "maxiter": 200 + 20 * n})
     if not np.all(np.isfinite(res.x)) or not np.isfinite(res.fun):
         raise NumericalError(f"retime jerk: the optimizer diverged ({res.message})")
@@ -556,6 +556,8 @@ def _optimize_limited(t0, start, values, model, *, weight: float, cap: float | N
             return value, grad
 
     constraints = [{"type": "ineq", "fun": model.value, "jac": model.jacobian}, *extra]
+    from scipy.optimize import minimize
+
     res = minimize(fun, x, jac=True, method="SLSQP", bounds=bounds, constraints=constraints,
                    options={"ftol": 1e-13, "maxiter": 200 + 20 * n})
     if not (np.all(np.isfinite(res.x)) and np.isfinite(res.fun)):
@@ -772,103 +774,3 @@ def _outcome(objective, values, times, base, iterations, started, feasible):
 
 # ---------------------------------------------------------------------------
 # sample grid
-
-
-def snap_to_grid(times, h: float, min_samples: int = 3) -> np.ndarray:
-    """Knot times moved onto the sample grid ``k h``, at least ``min_samples`` samples apart.
-
-    The grid solvers place knots on samples; this maps continuous knot
-    times (e.g. from :func:`retime`) onto such a grid.  The end times stay
-    as given and must already lie on the grid.
-
-    Parameters
-    ----------
-    times : array_like, shape (L,)
-        Knot times [s], increasing.
-    h : float
-        Sample period [s], > 0.
-    min_samples : int, default 3
-        Fewest samples from one knot to the next (index gap).
-
-    Returns
-    -------
-    ndarray, shape (L,)
-        ``times[0]``, interior ``k_i h`` with integer ``k_i`` and
-        ``k_{i+1} - k_i >= min_samples``, ``times[-1]``.
-
-    Raises
-    ------
-    InputError
-        If an end time is off the grid, or the duration holds fewer than
-        ``min_samples (L - 1)`` samples.
-
-    Notes
-    -----
-    When plain rounding keeps the gaps it is the answer.  Otherwise the gap
-    condition on ``k_i`` is monotonicity of ``k_i - min_samples i``: the
-    times are projected (least squares, pool-adjacent-violators) onto that
-    set and then rounded, which keeps it; only knots in a crowded run move
-    beyond rounding, together.
-
-    Snapping changes each interval by up to a sample or so, so times that
-    just met the limits may not afterwards.  For a :func:`retime` result,
-    stretch it first (``times * ceil(T / h) h / T`` puts the end on the grid
-    and only slows it down), snap, and check the limits again.
-
-    Examples
-    --------
-    >>> from minjerk_cli.core.retime import snap_to_grid
-    >>> snap_to_grid([0.0, 0.0123, 0.0139, 0.05], 0.001).tolist()
-    [0.0, 0.012, 0.015, 0.05]
-    >>> snap_to_grid([0.0, 0.001, 0.002, 0.05], 0.001).tolist()
-    [0.0, 0.003, 0.006, 0.05]
-    """
-    times = np.asarray(times, dtype=float)
-    if times.ndim != 1 or times.size < 2 or not np.all(np.isfinite(times)):
-        raise InputError(f"times: expected a 1-D array of at least 2 finite knot times, got {times!r}")
-    if np.any(np.diff(times) < 0.0):
-        raise InputError(f"times: knot times must increase, got {times.tolist()}")
-    h = float(h)
-    if not (math.isfinite(h) and h > 0.0):
-        raise InputError(f"h: expected a sample period > 0 s, got {h!r}")
-    if isinstance(min_samples, bool) or int(min_samples) != min_samples or min_samples < 1:
-        raise InputError(f"min_samples: expected an integer >= 1, got {min_samples!r}")
-    m = int(min_samples)
-    u = times / h
-    ends = np.rint(u[[0, -1]])
-    for i, name in ((0, "times[0]"), (1, "times[-1]")):
-        if abs(u[[0, -1]][i] - ends[i]) > 1e-9 * max(1.0, abs(ends[i])):
-            raise InputError(f"{name}: {times[[0, -1]][i]:g} s is not on the grid of h = {h:g} s "
-                             f"({u[[0, -1]][i]:.6g} samples); use a multiple of h")
-    n = times.size - 1
-    if ends[1] - ends[0] < m * n:
-        raise InputError(f"times: {n} knot intervals of at least {m} samples need {m * n} samples, "
-                         f"but [{times[0]:g}, {times[-1]:g}] s holds {int(ends[1] - ends[0])} at h = {h:g} s")
-    k = np.rint(u)
-    k[[0, -1]] = ends
-    if np.all(np.diff(k) >= m):
-        pass
-    else:
-        steps = m * np.arange(n + 1)
-        w = _isotonic(u[1:-1] - steps[1:-1])
-        w = np.clip(w, ends[0], ends[1] - m * n)
-        k[1:-1] = np.rint(w) + steps[1:-1]
-    out = k * h
-    out[[0, -1]] = times[[0, -1]]
-    return out
-
-
-def _isotonic(y: np.ndarray) -> np.ndarray:
-    """Least-squares non-decreasing fit (pool adjacent violators)."""
-    means: list[float] = []
-    counts: list[int] = []
-    for value in y:
-        means.append(float(value))
-        counts.append(1)
-        while len(means) > 1 and means[-2] > means[-1]:
-            c = counts[-2] + counts[-1]
-            means[-2] = (means[-2] * counts[-2] + means[-1] * counts[-1]) / c
-            counts[-2] = c
-            means.pop()
-            counts.pop()
-    return np.repeat(means, counts) if means else np.zeros(0)

@@ -1,5 +1,10 @@
-"""Writers: CSV trajectories, JSON reports (atomic), ROS YAML and PNG plots.
+"""Serializers of model objects: CSV trajectories, JSON reports (atomic), ROS YAML and PNG plots.
 
-Plotting lives in :mod:`minjerk_cli.output.plots`, the only module that
-imports matplotlib (Agg backend), and only when a plot is made.
+Every file goes through :mod:`minjerk_cli.output.files` (a temporary name,
+then a rename) and every folder through :mod:`minjerk_cli.output.folder` (a
+staged set published as a unit).  Plotting lives in the package
+:mod:`minjerk_cli.output.plots`, which imports matplotlib (Agg backend) only
+when a plot is made.
 """
+
+__all__: list[str] = []

@@ -22,10 +22,9 @@ from typing import IO, Any
 
 import numpy as np
 
-from minjerk_cli.errors import MinjerkError, NumericalError
+from minjerk_cli.errors import MinjerkError, NumericalError, OutputError
 
 __all__ = [
-    "OutputError",
     "atomic_open",
     "atomic_write",
     "default_file_mode",
@@ -33,55 +32,6 @@ __all__ = [
     "write_json",
     "write_text",
 ]
-
-
-class OutputError(MinjerkError):
-    """An output file could not be written (disk full, read-only, no permission): exit 3.
-
-    The message is one line naming the file and the operating system's reason,
-    e.g. ``minjerk-out/puma/trajectory.csv: cannot write: No space left on device``.
-
-    Parameters
-    ----------
-    message : str
-        The one-line message.
-    path : str or Path, optional
-        The file concerned, kept as :attr:`path`.
-    errno : int, optional
-        The operating system's error number, kept as :attr:`errno`.
-
-    Examples
-    --------
-    >>> import errno, os
-    >>> err = OutputError.from_os("out/a.csv", OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
-    >>> str(err), err.exit_code, err.errno == errno.ENOSPC
-    ('out/a.csv: cannot write: No space left on device', 3, True)
-    """
-
-    exit_code = 3
-
-    def __init__(self, message: str, *, path: str | Path | None = None, errno: int | None = None,
-                 **kwargs: Any) -> None:
-        super().__init__(message, **kwargs)  # the base's own keywords (``keyword``) pass through
-        self.path = None if path is None else str(path)
-        self.errno = errno
-
-    def __reduce__(self):
-        # a batch worker's error crosses a process pool with its path and errno
-        return _rebuild_output_error, (str(self), self.path, self.errno, getattr(self, "keyword", None))
-
-    @classmethod
-    def from_os(cls, path: str | Path, exc: OSError, action: str = "cannot write") -> OutputError:
-        """The error for ``exc`` raised while writing ``path`` ("path: cannot write: reason")."""
-        reason = exc.strerror or str(exc) or type(exc).__name__
-        return cls(f"{path}: {action}: {reason}", path=path, errno=exc.errno)
-
-
-def _rebuild_output_error(message: str, path: str | None, errno: int | None, keyword: str | None) -> OutputError:
-    err = OutputError(message, path=path, errno=errno)
-    if keyword is not None:
-        err.keyword = keyword
-    return err
 
 
 # ---------------------------------------------------------------------------

@@ -31,8 +31,8 @@ import zlib
 from collections.abc import Callable
 from pathlib import Path
 
-from minjerk_cli.errors import InputError, MinjerkError
-from minjerk_cli.output.files import OutputError, atomic_open, atomic_write
+from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError, OutputError
+from minjerk_cli.output.files import atomic_open, atomic_write
 
 try:
     import fcntl
@@ -476,7 +476,8 @@ class OutputFolder:
             except BlockingIOError:
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    raise InputError(f"{self.target}: another minjerk run is writing this folder") from None
+                    raise FolderBusyError(f"{self.target}: another minjerk run is writing this folder",
+                                          path=self.target) from None
                 time.sleep(min(_POLL, left))
             except OSError as exc:
                 if exc.errno in _NO_LOCKING:

@@ -10,13 +10,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from minjerk_cli.knots import JointLimits, seconds
+from minjerk_cli.errors import InputError
+from minjerk_cli.model.grid import seconds
+from minjerk_cli.model.limits import JointLimits
+from minjerk_cli.model.trajectory import Trajectory
 
 if TYPE_CHECKING:
-    from minjerk_cli.api import Trajectory
-    from minjerk_cli.metrics import Score, Violation
+    from minjerk_cli.model.score import Score, Violation
 
-__all__ = ["build_report", "joint_entries", "limits_entry", "violation_entry", "METRIC"]
+__all__ = ["METRIC", "build_report", "joint_entries", "limits_entry", "report", "violation_entry"]
 
 METRIC = "discrete jerk cost 1/2 sum (S_i/(2h^3))^2 h [units^2/s^5]"
 CONTROLLER_METRIC = ("controller jerk cost 1/2 sum (Delta^3 theta_i/h^3)^2 h over the written samples, "
@@ -68,6 +70,46 @@ def joint_entries(score: Score, joints: tuple[str, ...]) -> list[dict]:
 
 def _state(state) -> dict:
     return {"velocity": state.velocity.tolist(), "acceleration": state.acceleration.tolist()}
+
+
+def report(traj: Trajectory) -> dict:
+    """The JSON report of a planned trajectory: what ``report.json`` holds.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        One planned table (index a batch first: ``traj[b]``).
+
+    Returns
+    -------
+    dict
+        JSON-ready: per joint the controller cost, Eq. 20 cost, continuous
+        cost, knot errors, end derivatives and peaks; the limits and their
+        sources, every violation, the method's diagnostics.
+
+    Raises
+    ------
+    InputError
+        For something other than a trajectory, or a batch.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> r = mj.report(mj.plan(mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01)))
+    >>> r["solver"], r["samples"], r["joints"][0]["name"]
+    ('quintic', 101, 'j1')
+    """
+    check_single(traj, "report")
+    return build_report(traj)
+
+
+def check_single(traj: Trajectory, what: str) -> None:
+    """Refuse anything but one planned table (a batch has no single report or folder)."""
+    if not isinstance(traj, Trajectory):
+        raise InputError(f"traj: expected a trajectory from mj.plan, got {type(traj).__name__}", keyword="traj")
+    if traj.batch is not None:
+        raise InputError(f"{what}: a batch of {traj.batch} tables has no single {what}; index it first, "
+                         f"e.g. traj[0]", keyword="traj")
 
 
 def build_report(traj: Trajectory) -> dict:

@@ -5,7 +5,7 @@ The field layout of the message (``joint_names``, then ``points`` with
 ``time_from_start: {sec, nanosec}``), written without depending on ROS, so
 ``ros2 topic pub`` or a launch file can load it.  ROS positions are SI
 (radians for revolute joints, metres for prismatic ones): the caller passes
-the factor from the table's units (:func:`minjerk_cli.robot.si_scale`), and
+the factor from the table's units (:func:`minjerk_cli.io.units.si_scale`), and
 positions, velocities and accelerations are all multiplied by it.
 """
 
@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from minjerk_cli.output.files import atomic_open
+
+__all__ = ["DIGITS", "time_from_start", "write_ros", "write_ros_stream"]
 
 #: Digits kept in the YAML (round-trips a float64).
 DIGITS = 17

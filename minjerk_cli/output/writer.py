@@ -1,6 +1,6 @@
-"""The output folder of a plan: every serializer of a :class:`~minjerk_cli.api.Trajectory` in one place.
+"""The output folder of a plan: every serializer of a :class:`~minjerk_cli.model.trajectory.Trajectory` in one place.
 
-``minjerk plan`` and ``Trajectory.write`` produce the same files:
+``minjerk plan`` and :func:`write` produce the same files:
 ``trajectory.csv`` (the file's units), ``report.json``, optionally
 ``trajectory.ros.yaml`` (SI units), ``knots_fitted.yaml`` after a duration
 fit, and the PNG plots.
@@ -9,14 +9,22 @@ fit, and the PNG plots.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import IO, TYPE_CHECKING
+from typing import IO
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from minjerk_cli.api import Trajectory
+from minjerk_cli.errors import InputError
+from minjerk_cli.io.units import si_scale
+from minjerk_cli.model.trajectory import Trajectory
+from minjerk_cli.output.csv import write_rows, write_trajectory
+from minjerk_cli.output.files import to_json, write_text
+from minjerk_cli.output.folder import OutputFolder, check_target
+from minjerk_cli.output.knots_yaml import knots_yaml
+from minjerk_cli.output.plots import plot_energy, plot_plan
+from minjerk_cli.output.report import check_single, report
+from minjerk_cli.output.ros import write_ros, write_ros_stream
 
-__all__ = ["write_plan", "write_stream"]
+__all__ = ["write", "write_stream"]
 
 #: Points a continuous form is drawn with when its sample grid is coarser.
 PLOT_POINTS = 2001
@@ -26,51 +34,76 @@ def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivative
                  ros_scale: float | None = None) -> None:
     """The trajectory alone on a text stream (``--out -``): CSV, or the ROS YAML."""
     if ros:
-        from minjerk_cli.output.ros import write_ros_stream
-        from minjerk_cli.robot import si_scale
-
         scale = si_scale(traj.knots.units, ros_scale=ros_scale, source=traj.knots.source)
         times, samples, derivs = traj.written()
         write_ros_stream(fh, times, samples, derivs, traj.knots.joints, scale=scale)
     else:
-        from minjerk_cli.output.csv import write_rows
-
         times, samples, derivs = traj.written(derivatives)
         write_rows(fh, times, samples, traj.knots.joints, derivs)
 
 
-def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool = False, derivatives: bool = False,
-               ros_scale: float | None = None) -> list[Path]:
-    """Write the whole set into ``outdir`` as a unit and return the files written.
+def write(traj: Trajectory, outdir: str | Path, *, plots: bool = True, ros: bool = False, derivatives: bool = False,
+          ros_scale: float | None = None) -> list[Path]:
+    """Write the folder ``minjerk plan`` writes: trajectory.csv, report.json, plots, ...
 
     Everything is written into a staging folder and published at the end
     (``report.json`` last), so an interrupted or failed run leaves the
     previous complete set; the folder's manifest records what this run wrote,
     and only files an earlier run recorded are ever removed.
-    """
-    from minjerk_cli.output.csv import write_trajectory
-    from minjerk_cli.output.files import to_json, write_text
-    from minjerk_cli.output.folder import OutputFolder, check_target
 
+    Parameters
+    ----------
+    traj : Trajectory
+        One planned table (index a batch first: ``traj[b]``).
+    outdir : str or Path
+        The output folder; its previous complete set is replaced as a unit.
+    plots : bool
+        Also write the PNGs.
+    ros : bool
+        Also write ``trajectory.ros.yaml`` (trajectory_msgs/JointTrajectory, SI units).
+    derivatives : bool
+        Add velocity, acceleration and jerk columns to the CSV.
+    ros_scale : float, optional
+        Factor from the table's units to SI for units other than deg, rad, mm, m.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    Raises
+    ------
+    InputError
+        Not a single trajectory, an empty or unusable ``outdir``, units with
+        no SI factor for ``ros``.
+    OutputError
+        A file that cannot be written (disk full, permissions).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, minjerk_cli as mj
+    >>> traj = mj.plan(mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01))
+    >>> files = mj.write(traj, pathlib.Path(tempfile.mkdtemp()) / "out", plots=False)
+    >>> sorted(f.name for f in files)
+    ['report.json', 'trajectory.csv']
+    """
+    check_single(traj, "folder")
+    if not isinstance(outdir, (str, Path)) or not str(outdir):
+        raise InputError(f"outdir: expected a folder path, got {outdir!r}", keyword="out")
+    outdir = Path(outdir)
     table = traj.knots
     check_target(outdir)
     if ros:
-        from minjerk_cli.robot import si_scale
-
         scale = si_scale(table.units, ros_scale=ros_scale, source=table.source)
     # serialize the report first: a non-finite figure fails before any file exists
-    report_text = to_json(traj.report(), source=str(outdir / "report.json"))
+    report_text = to_json(report(traj), source=str(outdir / "report.json"))
     # the derivatives are made only for the files that hold them (after every check above)
     times, samples, derivs = traj.written(derivatives or ros)
     with OutputFolder(outdir) as folder:
         write_trajectory(folder.path("trajectory.csv"), times, samples, table.joints, derivs if derivatives else None)
         if ros:
-            from minjerk_cli.output.ros import write_ros
-
             write_ros(folder.path("trajectory.ros.yaml"), times, samples, derivs, table.joints, scale=scale)
         if traj.fit is not None or traj.retimed is not None:
-            from minjerk_cli.knots import knots_yaml
-
             # the re-timed knots, loadable as a knot file: `minjerk check trajectory.csv --knots knots_fitted.yaml`
             name = "knots_fitted.yaml" if traj.fit is not None else "knots_retimed.yaml"
             write_text(folder.path(name), knots_yaml(table))
@@ -81,8 +114,6 @@ def write_plan(traj: Trajectory, outdir: Path, *, plots: bool = True, ros: bool 
 
 
 def _plots(traj: Trajectory, folder) -> None:
-    from minjerk_cli.output.plots import plot_energy, plot_plan
-
     table = traj.knots
     diag = traj.diagnostics
     stage = folder.path("overview.png").parent

@@ -20,8 +20,11 @@ import numpy as np
 
 from minjerk_cli.core.piecewise import PiecewiseFactor, check_constraints
 from minjerk_cli.errors import InputError
-from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
+from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.solvers.base import Capabilities, SolverSpec
+
+__all__ = ["BANDED_MAX_M", "SOLVER", "banded_samples", "solve", "solve_fixed"]
 
 #: Largest M for which the sample-basis Cholesky solve is kept (accuracy
 #: measured against a 50-digit solve: 4e-12 at M = 10, 4e-10 at M = 20,

@@ -62,9 +62,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from minjerk_cli.core.piecewise import PiecewiseFactor, check_constraints
 from minjerk_cli.errors import InputError, NumericalError
-from minjerk_cli.problem import Problem, discrete_cost
-from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
+from minjerk_cli.model.problem import Problem, discrete_cost
+from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.solvers.base import Capabilities, SolverSpec
+from minjerk_cli.splines.quintic import QuinticSpline
+from minjerk_cli.splines.trig import TrigSpline
+
+__all__ = ["CHECK_FRACTION", "EIGSH_LIMIT", "ENERGY_RISE", "Network", "RK4Powers", "RK4Stepper", "RK4_REAL_LIMIT", "ROUNDING_FLOOR", "RunOutcome", "SOLVER", "STENCIL_SYMBOL_MAX", "STIFF_EVENT_FRACTION", "Target", "build_network", "column_scale", "column_tolerance", "initial_theta", "largest_eigenvalue", "rk4_reference", "rk4_stability_limit", "solve", "stencil_bound"]
 
 #: |1 + z + z^2/2 + z^3/6 + z^4/24| = 1 on the negative real axis at z = -RK4_REAL_LIMIT.
 RK4_REAL_LIMIT = 2.785293563405282
@@ -320,8 +326,6 @@ def _check(net: Network, y: np.ndarray, forcing: np.ndarray, target: Target):
 
 def _fixed_point(problem: Problem) -> np.ndarray:
     """The network's fixed point: the exact minimizer of the discrete problem (N+1, K)."""
-    from minjerk_cli.core.piecewise import PiecewiseFactor, check_constraints
-
     fixed = problem.fixed_values
     samples = PiecewiseFactor(problem).solve(fixed)
     check_constraints(problem, samples, fixed, "the network's fixed point")
@@ -472,12 +476,8 @@ def initial_theta(problem: Problem, init: str) -> tuple[np.ndarray, str]:
     """Initial theta neurons (samples 1..N-1) for ``network.init``, shape (N-1, J)."""
     t = problem.times[1:-1]
     if init == "trig":
-        from minjerk_cli.splines.trig import TrigSpline
-
         return TrigSpline(problem.knots.times, problem.values)(t), "trig"
     if init == "quintic":
-        from minjerk_cli.splines.quintic import QuinticSpline
-
         return QuinticSpline(problem.knots.times, problem.values)(t), "quintic"
     if init == "linear":
         cols = [np.interp(t, problem.knots.times, problem.values[:, j]) for j in range(problem.n_joints)]

@@ -14,9 +14,12 @@ import numpy as np
 
 from minjerk_cli.core.bounded import bands, bounded_quadratic, on_bound
 from minjerk_cli.core.quadrature import continuous_gram
-from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
+from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.solvers.base import Capabilities, SolverSpec
 from minjerk_cli.splines.quintic import QuinticSpline
+
+__all__ = ["METHOD", "SOLVER", "banded_knot_values", "solve"]
 
 METHOD = "scipy.interpolate.make_interp_spline, k=5, given end velocity and acceleration"
 

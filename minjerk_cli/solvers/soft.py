@@ -20,8 +20,11 @@ from __future__ import annotations
 import numpy as np
 
 from minjerk_cli.core.piecewise import PiecewiseFactor, check_constraints
-from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
+from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.solvers.base import Capabilities, SolverSpec
+
+__all__ = ["SOLVER", "solve"]
 
 
 def solve(problem: Problem, config: dict) -> Result:

@@ -8,9 +8,12 @@ initial state.  It passes exactly through every knot, is C3, and is at rest
 
 from __future__ import annotations
 
-from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Capabilities, Diagnostics, Result, SolverSpec
+from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.solvers.base import Capabilities, SolverSpec
 from minjerk_cli.splines.trig import TrigSpline
+
+__all__ = ["SOLVER", "solve"]
 
 
 def solve(problem: Problem, config: dict) -> Result:

@@ -68,6 +68,8 @@ from functools import lru_cache
 
 import numpy as np
 
+__all__ = ["DEFAULT_FOURTH", "DEFAULT_TAU_END", "FOURTH_HARMONIC", "MAX_CONDITION", "ORDER", "RUIZ_SWEEPS", "TrigSpline", "basis_derivative", "basis_functions", "end_matrix", "end_matrix_condition", "jerk_gram", "segment_maps"]
+
 #: The fourth-harmonic variants: name -> list of (harmonic k, kind) beyond
 #: the constant and the first three harmonics.
 FOURTH_HARMONIC = {

@@ -16,6 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from minjerk_cli.errors import InputError
+from minjerk_cli.io.yaml import load
+from minjerk_cli.messages import brief
+
+__all__ = ["Param", "apply_set", "default_yaml", "defaults", "from_options", "load_config", "merge", "option_names", "parse_assignment"]
 
 
 @dataclass(frozen=True)
@@ -145,21 +149,21 @@ def _coerce(section: str, key: str, value: Any, source: str) -> Any:
 
     def number(v: Any) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-            raise InputError.at(source, where, f"expected a number, got {v!r}")
+            raise InputError.at(source, where, f"expected a number, got {brief(v)}")
         try:
             out = float(v)
         except OverflowError:  # an integer beyond the float range
             out = math.inf
         except ValueError:
-            raise InputError.at(source, where, f"expected a number, got {v!r}") from None
+            raise InputError.at(source, where, f"expected a number, got {brief(v)}") from None
         if not math.isfinite(out):
-            raise InputError.at(source, where, f"expected a finite number, got {v!r}")
+            raise InputError.at(source, where, f"expected a finite number, got {brief(v)}")
         if param.positive and out <= 0:
-            raise InputError.at(source, where, f"must be positive, got {v!r}")
+            raise InputError.at(source, where, f"must be positive, got {brief(v)}")
         if param.minimum is not None and out < param.minimum:
-            raise InputError.at(source, where, f"must be >= {param.minimum:g}, got {v!r}")
+            raise InputError.at(source, where, f"must be >= {param.minimum:g}, got {brief(v)}")
         if param.maximum is not None and out > param.maximum:
-            raise InputError.at(source, where, f"must be <= {param.maximum:g}, got {v!r}")
+            raise InputError.at(source, where, f"must be <= {param.maximum:g}, got {brief(v)}")
         return out
 
     if param.weights:
@@ -168,30 +172,30 @@ def _coerce(section: str, key: str, value: Any, source: str) -> Any:
                 raise InputError.at(source, where, "an empty list; give one number or one per constraint")
             out = [number(v) for v in value]
             if any(v <= 0 for v in out):
-                raise InputError.at(source, where, f"every weight must be positive, got {value!r}")
+                raise InputError.at(source, where, f"every weight must be positive, got {brief(value)}")
             return out
         out = number(value)
         if out <= 0:
-            raise InputError.at(source, where, f"must be positive, got {value!r}")
+            raise InputError.at(source, where, f"must be positive, got {brief(value)}")
         return out
     if isinstance(default, bool):
         if isinstance(value, bool):
             return value
         if isinstance(value, str) and value.lower() in ("true", "false", "yes", "no", "on", "off"):
             return value.lower() in ("true", "yes", "on")
-        raise InputError.at(source, where, f"expected true or false, got {value!r}")
+        raise InputError.at(source, where, f"expected true or false, got {brief(value)}")
     if isinstance(default, int):
         out = number(value)
         if out != int(out):
-            raise InputError.at(source, where, f"expected a whole number, got {value!r}")
+            raise InputError.at(source, where, f"expected a whole number, got {brief(value)}")
         return int(out)
     if isinstance(default, float):
         return number(value)
     if isinstance(default, str):
         if not isinstance(value, str):
-            raise InputError.at(source, where, f"expected one of {', '.join(param.choices)}, got {value!r}")
+            raise InputError.at(source, where, f"expected one of {', '.join(param.choices)}, got {brief(value)}")
         if param.choices and value not in param.choices:
-            raise InputError.at(source, where, f"unknown value {value!r}; expected one of {', '.join(param.choices)}")
+            raise InputError.at(source, where, f"unknown value {brief(value)}; expected one of {', '.join(param.choices)}")
         return value
     raise AssertionError(f"schema type for {where} not handled")  # programming error, not user input
 
@@ -217,7 +221,7 @@ def merge(config: dict, overrides: dict, source: str) -> dict:
         if keys is None:
             continue
         if not isinstance(keys, dict):
-            raise InputError.at(source, str(section), f"expected a mapping of keys, got {keys!r}")
+            raise InputError.at(source, str(section), f"expected a mapping of keys, got {brief(keys)}")
         for key, value in keys.items():
             _check_key(section, str(key), source)
             out[section][key] = _coerce(section, key, value, source)
@@ -227,11 +231,11 @@ def merge(config: dict, overrides: dict, source: str) -> dict:
 def parse_assignment(text: str, option: str = "--set") -> tuple[str, str, str]:
     """Split ``section.key=value`` and check the key exists."""
     if "=" not in text:
-        raise InputError(f"{option} {text!r}: expected section.key=value, e.g. network.step=0.001")
+        raise InputError(f"{option} {brief(text)}: expected section.key=value, e.g. network.step=0.001")
     dotted, raw = text.split("=", 1)
     parts = dotted.strip().split(".")
     if len(parts) != 2 or not all(parts):
-        raise InputError(f"{option} {text!r}: expected section.key=value, e.g. network.step=0.001")
+        raise InputError(f"{option} {brief(text)}: expected section.key=value, e.g. network.step=0.001")
     section, key = parts
     _check_key(section, key, option)
     return section, key, raw.strip()
@@ -239,8 +243,6 @@ def parse_assignment(text: str, option: str = "--set") -> tuple[str, str, str]:
 
 def apply_set(config: dict, text: str, option: str = "--set") -> dict:
     """Apply one ``--set section.key=value`` (the value is read as YAML, then typed)."""
-    from minjerk_cli.safe_yaml import load
-
     section, key, raw = parse_assignment(text, option)
     value = load(raw, f"{option} {section}.{key}", what="value") if raw else raw
     return merge(config, {section: {key: value}}, option)
@@ -255,8 +257,6 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
         For a missing or invalid file, an unknown section or key, or a value of
         the wrong type or range, naming the file (or option) and the key.
     """
-    from minjerk_cli.safe_yaml import load
-
     config = defaults()
     if path is not None:
         path = Path(path)
@@ -327,7 +327,7 @@ def from_options(config: dict | str | Path | None, options: dict[str, Any], sour
     overrides: dict[str, dict[str, Any]] = {}
     for name, value in options.items():
         if name not in names:
-            raise InputError(f"{source}: unknown option {name!r}; valid options: {', '.join(sorted(names))}",
+            raise InputError(f"{source}: unknown option {brief(name)}; valid options: {', '.join(sorted(names))}",
                              keyword=name)
         section, key = names[name]
         overrides.setdefault(section, {})[key] = value
@@ -352,7 +352,7 @@ def default_yaml() -> str:
 
     lines = [
         "# minjerk default configuration: every solver parameter that exists, with its default.",
-        "# Generated from minjerk_cli/config.py (SCHEMA); tests keep this file identical to it.",
+        "# Generated from minjerk_cli/io/config.py (SCHEMA); tests keep this file identical to it.",
         "# Use:  minjerk plan KNOTS --config FILE   (FILE may hold any subset of these keys)",
         "#       minjerk plan KNOTS --set section.key=value",
     ]

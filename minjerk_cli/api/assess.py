@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from minjerk_cli import metrics
-from minjerk_cli.api import Trajectory
-from minjerk_cli.errors import InputError
-from minjerk_cli.knots import load_knots
-from minjerk_cli.problem import Problem
-from minjerk_cli.solvers.base import Diagnostics, Result
+from minjerk_cli.core import metrics
+from minjerk_cli.errors import InputError, NumericalError
+from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.model.trajectory import Trajectory
 
 __all__ = ["assess", "check", "Criteria", "sample_period", "trajectory_columns"]
 
@@ -152,8 +152,6 @@ def check(traj: Trajectory, criteria: Criteria) -> list[Failure]:
     for name, figure in (("knot error", score.knot_error_max), ("jerk cost", cost)):
         bad = np.flatnonzero(~np.isfinite(figure))
         if bad.size:
-            from minjerk_cli.errors import NumericalError
-
             raise NumericalError(f"{traj.result.diagnostics.details.get('source', table.source)}: the {name} of joint "
                                  f"{table.joints[int(bad[0])]} overflows double precision; the check cannot be "
                                  "decided (rescale the units)")

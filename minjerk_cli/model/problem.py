@@ -27,7 +27,9 @@ from functools import cached_property
 
 import numpy as np
 
-from minjerk_cli.knots import Knots
+from minjerk_cli.model.knots import Knots
+
+__all__ = ["Problem", "STENCIL_OFFSETS", "STENCIL_WEIGHTS", "clean_times", "discrete_cost", "jerk_stencil"]
 
 #: Offsets and weights of the jerk stencil S_i (Eq. 20, corrected as in Eq. 22).
 STENCIL_OFFSETS = (-2, -1, 1, 2)

@@ -16,7 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from minjerk_cli.errors import InputError
-from minjerk_cli.metrics import DERIVATIVES
+from minjerk_cli.model.problem import clean_times
+from minjerk_cli.model.score import DERIVATIVES
+
+__all__ = ["GRID_RTOL", "MAX_OUTPUT_SAMPLES", "REST_RTOL", "Resampled", "SampleSpline", "output_times", "resample"]
 
 #: Relative tolerance for a duration being a whole number of output periods.
 GRID_RTOL = 1e-9
@@ -63,7 +66,6 @@ def output_times(start: float, stop: float, period: float, option: str = "--outp
                          keyword="output_period" if option == "output_period" else None)
     if whole + 1 > MAX_OUTPUT_SAMPLES:
         raise InputError(f"{option} {period:g}: {whole + 1} output samples; at most {MAX_OUTPUT_SAMPLES}")
-    from minjerk_cli.problem import clean_times
 
     return clean_times(start + period * np.arange(whole + 1))
 

@@ -14,9 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from minjerk_cli.config import SCHEMA, merge, parse_assignment
+from minjerk_cli.api.planner import plan
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import Knots
+from minjerk_cli.io.config import SCHEMA, merge, parse_assignment
+from minjerk_cli.model.knots import Knots
+
+__all__ = ["MAX_VALUES", "SweepResult", "parse_range", "sweep"]
 
 #: A sweep of more values than this is almost certainly a typo in the step.
 MAX_VALUES = 1000
@@ -150,8 +153,6 @@ def sweep(
     -------
     SweepResult
     """
-    from minjerk_cli.api import plan
-
     if joints:
         unknown = [j for j in joints if j not in knots.joints]
         if unknown:

@@ -17,9 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from minjerk_cli.api.planner import plan
 from minjerk_cli.errors import InputError
-from minjerk_cli.knots import Knots
-from minjerk_cli.metrics import DERIVATIVES, Score
+from minjerk_cli.model.knots import Knots
+from minjerk_cli.model.score import DERIVATIVES, Score
+
+__all__ = ["Comparison", "METRIC", "PAPER_METRIC", "compare"]
 
 METRIC = "discrete jerk cost 1/2 sum (S_i/(2h^3))^2 h on the knot file's grid [units^2/s^5], every method"
 PAPER_METRIC = ("the paper's mixture: the baseline by its continuous 1/2 integral of jerk^2, "
@@ -144,8 +147,6 @@ def compare(
     -------
     Comparison
     """
-    from minjerk_cli.api import plan
-
     baselines = [name for name, on in (("trig", trig), ("quintic", quintic)) if on]
     if not baselines:
         raise InputError("compare: choose a baseline: trig (the paper's) and/or quintic", keyword="baseline")

@@ -25,28 +25,19 @@ All methods are scored the same way so comparisons are honest:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from minjerk_cli.core.quadrature import continuous_cost
-from minjerk_cli.problem import discrete_cost
+from minjerk_cli.model.score import DERIVATIVES, SCALING, Score, Violation
 
 if TYPE_CHECKING:
-    from minjerk_cli.knots import JointLimits
-    from minjerk_cli.problem import Problem
-    from minjerk_cli.solvers.base import Continuous, Result
+    from minjerk_cli.model.limits import JointLimits
+    from minjerk_cli.model.problem import Problem
+    from minjerk_cli.model.result import Continuous, Result
 
-__all__ = [
-    "DERIVATIVES", "Score", "Violation", "continuous_cost", "continuous_derivatives", "differences",
-    "discrete_cost", "score", "score_samples", "violations",
-]
-
-#: Derivative names and orders used throughout (reports, CSV, limits).
-DERIVATIVES = (("velocity", 1), ("acceleration", 2), ("jerk", 3))
-#: The derivative quantities a limit can bound, with the power of 1/T they scale with.
-SCALING = {"velocity": 1, "acceleration": 2, "jerk": 3}
+__all__ = ["continuous_derivatives", "differences", "score", "score_samples", "violations"]
 
 
 #: Elements (rows x columns) of one tile of the scoring sweep.  Every figure
@@ -57,10 +48,9 @@ TILE_ELEMENTS = 1 << 15
 #: Width of the lanes a tile is reduced over: numpy reduces axis 0 of an
 #: (N, 6) array about twenty times slower than of an (N/84, 504) view of it.
 LANE_WIDTH = 512
-#: Byte alignment of every array the sweep writes.  numpy's SIMD loops run about
-#: twice as fast into an output that starts on a cache line (64 bytes): on this
-#: project's 2-core Xeon, a subtract of two tiles takes 7 us into an aligned
-#: output and 13-15 us into one 16 or 48 bytes off.
+#: Byte alignment of every array the sweep writes: numpy's SIMD loops run
+#: faster into an output that starts on a cache line (64 bytes) than into one
+#: 16 or 48 bytes off (``python bench/bench_score.py --variants`` measures it).
 ALIGN = 64
 
 
@@ -417,32 +407,6 @@ def continuous_derivatives(rep: Continuous, times: np.ndarray) -> dict[str, np.n
     return {name: np.asarray(rep(times, order)) for name, order in DERIVATIVES}
 
 
-@dataclass(frozen=True)
-class Violation:
-    """One joint limit a trajectory breaks.
-
-    Attributes
-    ----------
-    joint : str
-    quantity : {"position", "velocity", "acceleration", "jerk"}
-    peak : float
-        The extreme value beyond the range (position) or the largest magnitude [units/s^k].
-    limit : float
-        The bound it crosses.
-    time : float
-        When [s].
-    column : int
-        Column of the trajectory (the joint, for one table).
-    """
-
-    joint: str
-    quantity: str
-    peak: float
-    limit: float
-    time: float
-    column: int
-
-
 def _peaks(values: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Largest |value| per column and its time, without an |values| temporary."""
     hi = values.max(axis=0)
@@ -498,91 +462,6 @@ def _violations(times, samples, derivatives, limits, columns, *, peaks=None, ext
     return out
 
 
-@dataclass(eq=False)
-class Score:
-    """Per-column figures of one trajectory (arrays of shape (K,) unless noted).
-
-    Attributes
-    ----------
-    cost : ndarray
-        Eq. (20)'s discrete jerk cost on the h grid [units^2/s^5].
-    cost_controller : ndarray
-        The jerk cost a controller stepping through the samples executes [units^2/s^5].
-    peak_jerk_controller : ndarray
-        Largest ``|Delta^3 theta| / h^3`` [units/s^3].
-    zigzag_max : ndarray
-        Largest alternating component of the samples [units].
-    cost_continuous : ndarray or None
-        Exact continuous cost, for methods with a continuous form.
-    knot_errors : ndarray, shape (L, K)
-        Trajectory minus knot value at each knot [units].
-    knot_error_rms, knot_error_max : ndarray
-        RMS and max |error| over all knots.
-    endpoint : dict of str -> ndarray, shape (2, K)
-        Velocity, acceleration, jerk at t = 0 and t = T.
-    peak : dict of str -> ndarray
-        Largest |velocity|, |acceleration|, |jerk| over the samples.
-    peak_time : dict of str -> ndarray
-        Sample time of each peak [s].
-    position_min, position_max : ndarray
-        Range of the samples [units].
-    span : ndarray
-        Range of the knot values [units] (the scale of relative figures).
-    derivatives_from : str
-        ``"continuous"`` or ``"differences"``.
-    violations : list of Violation
-        Joint limits broken on the sample grid.
-    """
-
-    cost: np.ndarray
-    cost_controller: np.ndarray
-    peak_jerk_controller: np.ndarray
-    zigzag_max: np.ndarray
-    cost_continuous: np.ndarray | None
-    knot_errors: np.ndarray
-    knot_error_rms: np.ndarray
-    knot_error_max: np.ndarray
-    endpoint: dict[str, np.ndarray]
-    peak: dict[str, np.ndarray]
-    peak_time: dict[str, np.ndarray]
-    position_min: np.ndarray
-    position_max: np.ndarray
-    span: np.ndarray
-    derivatives_from: str
-    violations: list[Violation] = field(default_factory=list)
-
-    def take(self, columns: np.ndarray, names: tuple[str, ...] | None = None) -> Score:
-        """The figures of some columns (one table of a batch), renumbered from 0."""
-        columns = np.asarray(columns)
-        first = int(columns[0])
-
-        def pick(value):
-            if isinstance(value, np.ndarray):
-                return value[..., columns]
-            if isinstance(value, dict):
-                return {k: v[..., columns] for k, v in value.items()}
-            return value
-
-        kept = [v for v in self.violations if v.column in set(columns.tolist())]
-        out = {f.name: pick(getattr(self, f.name)) for f in fields(self) if f.name != "violations"}
-        return Score(**out, violations=[
-            Violation(v.joint, v.quantity, v.peak, v.limit, v.time, v.column - first) for v in kept])
-
-    def batched(self, batch: int) -> Score:
-        """The figures with the column axis split into (B, J) and B first (a batch's view)."""
-
-        def split(value):
-            if isinstance(value, np.ndarray):
-                shaped = value.reshape(value.shape[:-1] + (batch, -1))
-                return np.moveaxis(shaped, -2, 0)
-            if isinstance(value, dict):
-                return {k: split(v) for k, v in value.items()}
-            return value
-
-        out = {f.name: split(getattr(self, f.name)) for f in fields(self) if f.name != "violations"}
-        return Score(**out, violations=list(self.violations))
-
-
 def score_samples(
     problem: Problem,
     samples: np.ndarray,
@@ -608,7 +487,7 @@ def score_samples(
     Examples
     --------
     >>> import numpy as np, minjerk_cli as mj
-    >>> from minjerk_cli.problem import Problem
+    >>> from minjerk_cli.model.problem import Problem
     >>> k = mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.001)
     >>> s = score_samples(Problem.from_knots(k), mj.plan(k, method="quintic").positions)
     >>> bool(s.knot_error_max[0] < 1e-12), bool(abs(s.cost_controller[0] / 360 - 1) < 0.01)

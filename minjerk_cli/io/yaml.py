@@ -41,8 +41,7 @@ As in ``SafeLoader``, an alias gives the very object of its anchor: nothing is
 copied, which is what keeps an alias bomb cheap to refuse, so a caller that
 changes the data in place should copy it first.
 
-:func:`brief` renders a value for error messages: a repr elided in the
-middle, with control characters escaped, in bounded time for any size.
+Values quoted in messages are shown by :func:`minjerk_cli.messages.brief`.
 """
 
 from __future__ import annotations
@@ -53,8 +52,9 @@ from types import SimpleNamespace
 from typing import Any
 
 from minjerk_cli.errors import InputError
+from minjerk_cli.messages import brief, clip
 
-__all__ = ["MAX_ALIASES", "MAX_DEPTH", "MAX_NODES", "brief", "load"]
+__all__ = ["MAX_ALIASES", "MAX_DEPTH", "MAX_NODES", "load"]
 
 #: Deepest nesting of lists and mappings accepted, counting the levels an
 #: alias brings in.  Knot and config files use three or four levels; code that
@@ -90,197 +90,6 @@ _SEQ, _MAP = _T + "seq", _T + "map"
 # Tags SafeLoader knows that make something other than plain data.
 _NOT_PLAIN = {_T + "binary": "bytes", _T + "set": "a set",
               _T + "omap": "a list of pairs", _T + "pairs": "a list of pairs"}
-
-
-# ---------------------------------------------------------------------------
-# brief: values in messages
-
-
-def brief(value: Any, limit: int = 60) -> str:
-    """Show ``value`` in a one-line message: a repr of bounded length, escaped.
-
-    Strings longer than ``limit`` keep their start and end around an ellipsis
-    and say how long they were; lists, tuples, sets and mappings are cut after
-    about ``limit`` characters and say how many items they had.  Control
-    characters and other unprintable ones (ESC, newlines, bidi overrides) are
-    escaped as in :func:`repr`, so the result is safe to print on a terminal.
-    The work is bounded by ``limit``, not by the size of ``value``: a list of
-    a million items or a 100 MB string costs the same as a short one.
-
-    Parameters
-    ----------
-    value : object
-        Any value; plain data (as :func:`load` returns) is rendered like
-        :func:`repr`, other objects through their own repr, then cut.
-    limit : int, optional
-        Roughly the longest result, not counting the ``(N chars)`` or
-        ``(N items)`` note; values of at least 8 are honoured.
-
-    Returns
-    -------
-    str
-        One line without control characters.
-
-    Examples
-    --------
-    >>> brief("a" * 12345, limit=12)
-    "'aaaa…aaaa' (12345 chars)"
-    >>> brief("red \\x1b[31m text")
-    "'red \\\\x1b[31m text'"
-    >>> brief(list(range(10**6)), limit=20)
-    '[0, 1, 2, 3, 4, 5, 6, …] (1000000 items)'
-    >>> brief({"joints": ["j1", "j2"], "h": 0.01})
-    "{'joints': ['j1', 'j2'], 'h': 0.01}"
-    """
-    limit = max(int(limit), 8)
-    if isinstance(value, str):
-        text, elided = _quoted(value, limit)
-        return f"{text} ({len(value)} chars)" if elided else text
-    if isinstance(value, (bytes, bytearray)):
-        shown = _clip(repr(bytes(value[: limit + 1])), limit)
-        return shown if len(value) <= limit else f"{shown} ({len(value)} bytes)"
-    text, complete = _bounded_repr(value, limit)
-    if complete:
-        return text
-    try:
-        count = len(value)
-        return f"{text} ({count} item{'' if count == 1 else 's'})"
-    except Exception:  # an object without a working __len__ is still shown
-        return text
-
-
-def _quoted(text: str, limit: int) -> tuple[str, bool]:
-    """``repr(text)``, keeping only its start and end if longer than ``limit``; and whether it was cut."""
-    if len(text) <= limit:
-        full = repr(text)
-        if len(full) <= limit:
-            return full, False
-    # Escape piece by piece from both ends, so a huge string costs O(limit).
-    head, tail = text[:limit], text[-limit:]
-    quote = '"' if "'" in head + tail and '"' not in head + tail else "'"
-    budget = (limit - 3) // 2
-    front, used = [], 0
-    for char in head:
-        piece = _escape_char(char, quote)
-        if used + len(piece) > budget:
-            break
-        front.append(piece)
-        used += len(piece)
-    back, used = [], 0
-    for char in reversed(tail):
-        piece = _escape_char(char, quote)
-        if used + len(piece) > budget:
-            break
-        back.append(piece)
-        used += len(piece)
-    return f"{quote}{''.join(front)}…{''.join(reversed(back))}{quote}", True
-
-
-def _escape_char(char: str, quote: str) -> str:
-    if char == quote or char == "\\":
-        return "\\" + char
-    if char.isprintable():
-        return char
-    return repr(char)[1:-1]
-
-
-def _printable(text: str) -> str:
-    """``text`` with every unprintable character escaped (a safety net for foreign reprs)."""
-    if text.isprintable():
-        return text
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
-def _clip(text: str, limit: int) -> str:
-    """``text`` escaped and, beyond ``limit`` characters, elided in the middle (no quotes added)."""
-    if len(text) > 4 * limit:  # escaping only lengthens, so cut first to bound the work
-        text = f"{_printable(text[: 2 * limit])}…{_printable(text[-2 * limit:])}"
-    else:
-        text = _printable(text)
-    if len(text) <= limit:
-        return text
-    keep = (limit - 1) // 2
-    return f"{text[:keep]}…{text[len(text) - (limit - 1 - keep):]}"
-
-
-def _scalar_repr(value: Any, limit: int) -> str:
-    if isinstance(value, str):
-        return _quoted(value, limit)[0]
-    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 3000:
-        # repr of a huge int is slow (and refused beyond 4300 digits)
-        return f"<int of about {int(value.bit_length() * 0.30103) + 1} digits>"
-    if isinstance(value, (bytes, bytearray)):
-        return _clip(repr(bytes(value[: limit + 1])), limit)
-    try:
-        text = repr(value)
-    except Exception:  # a broken __repr__ must not hide the error being reported
-        text = f"<{type(value).__name__}>"
-    return _clip(text, limit)
-
-
-def _bounded_repr(value: Any, limit: int) -> tuple[str, bool]:
-    """Render nested lists, tuples, sets and dicts, without recursion, until ``limit`` chars.
-
-    Returns the text and whether it is complete.  An incomplete text ends
-    after the last whole item that fits, then '…' and the open brackets.
-    """
-    out: list[str] = []
-    used = 0
-    inner = max(limit // 2, 8)
-    stack: list[list] = []        # [item iterator, is_mapping, closing bracket, first item?]
-    cut = None                    # (length, closing brackets) after the last item that fitted
-    todo: list[Any] = [value]     # the next value to render (a mapping's value follows its key)
-    while True:
-        if todo:
-            item = todo.pop()
-            if isinstance(item, (list, tuple, set, frozenset, dict)) and not hasattr(item, "_fields"):
-                if isinstance(item, dict):
-                    opening, closing, is_map, items = "{", "}", True, iter(item.items())
-                elif isinstance(item, list):
-                    opening, closing, is_map, items = "[", "]", False, iter(item)
-                elif isinstance(item, tuple):
-                    opening, closing, is_map, items = "(", ",)" if len(item) == 1 else ")", False, iter(item)
-                elif item:
-                    opening, closing, is_map, items = "{", "}", False, iter(item)
-                else:
-                    opening, closing, is_map, items = f"{type(item).__name__}(", ")", False, iter(())
-                out.append(opening)
-                used += len(opening)
-                stack.append([items, is_map, closing, True])
-            else:
-                token = _scalar_repr(item, inner)
-                out.append(token)
-                used += len(token)
-        if used > limit:
-            text = "".join(out)
-            if cut is None:
-                return text[:limit] + "…", False
-            return f"{text[:cut[0]]}, …{cut[1]}", False
-        if not stack:
-            return "".join(out), True
-        if todo:  # a mapping's value is waiting: it follows its key
-            continue
-        frame = stack[-1]
-        items, is_map, closing, first = frame
-        nxt = next(items, _NOTHING)
-        if nxt is _NOTHING:
-            out.append(closing)
-            used += len(out[-1])
-            stack.pop()
-            continue
-        if not first:
-            cut = (used, "".join(f[2] for f in reversed(stack)))
-            out.append(", ")
-            used += 2
-        frame[3] = False
-        if is_map:
-            key, val = nxt
-            token = _scalar_repr(key, inner) + ": "
-            out.append(token)
-            used += len(token)
-            todo.append(val)
-        else:
-            todo.append(nxt)
 
 
 # ---------------------------------------------------------------------------
@@ -422,9 +231,9 @@ def _located(source: str, what: str, text: str, index: int, problem: str) -> Inp
 
 def _message(source: str, what: str, mark, problem: str) -> InputError:
     where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-    head = f"{_clip(str(source), _MAX_SOURCE)}: invalid {_clip(str(what), 40)}"
-    line = f"{head}: {where}{_clip(problem, _MAX_PROBLEM)}"
-    return InputError(_clip(line, _MAX_LINE))
+    head = f"{clip(str(source), _MAX_SOURCE)}: invalid {clip(str(what), 40)}"
+    line = f"{head}: {where}{clip(problem, _MAX_PROBLEM)}"
+    return InputError(clip(line, _MAX_LINE))
 
 
 @lru_cache(maxsize=1)
@@ -550,7 +359,7 @@ def _build(parser, y) -> object:
                 raise _Refusal(event, f"more than {max_aliases} aliases")
             entry = anchors.get(event.anchor)
             if entry is None:
-                name = _clip(event.anchor, 40)
+                name = clip(event.anchor, 40)
                 if event.anchor in open_anchors:
                     raise _Refusal(event, _path_prefix(stack) + f"alias *{name} is inside its own anchor "
                                                                 "(a recursive structure)")
@@ -562,7 +371,7 @@ def _build(parser, y) -> object:
             if height:
                 if len(stack) + height > max_depth:
                     raise _Refusal(event, f"nested deeper than {max_depth} levels once alias "
-                                          f"*{_clip(event.anchor, 40)} is expanded")
+                                          f"*{clip(event.anchor, 40)} is expanded")
                 if stack and len(stack) + height > stack[-1].deep:
                     stack[-1].deep = len(stack) + height
         elif kind is doc_start:
@@ -696,7 +505,7 @@ def _check_timestamp(text: str, event, y, stack) -> None:
         try:
             y.constructor.construct_yaml_timestamp(ScalarNode(_TIMESTAMP, text))
         except (ArithmeticError, LookupError, TypeError, ValueError, AttributeError) as exc:
-            problem = _clip(str(exc), 60) or "not a date or date-time"
+            problem = clip(str(exc), 60) or "not a date or date-time"
     if problem is not None:
         raise _Refusal(event, _path_prefix(stack) + f"cannot read {brief(text, 40)} as !!timestamp: {problem}")
 
@@ -719,7 +528,7 @@ def _merged(frame: _Frame, stack: list[_Frame]) -> dict:
 
 def _check_anchor(event, anchors: dict, open_anchors: set, stack) -> None:
     if event.anchor in anchors or event.anchor in open_anchors:
-        raise _Refusal(event, _path_prefix(stack) + f"anchor &{_clip(event.anchor, 40)} is defined twice")
+        raise _Refusal(event, _path_prefix(stack) + f"anchor &{clip(event.anchor, 40)} is defined twice")
 
 
 def _too_many_nodes(event, max_nodes: int) -> _Refusal:
@@ -735,7 +544,7 @@ def _tag_name(tag: str) -> str:
 
 
 def _tag_problem(tag: str, node: str) -> str:
-    name = _clip(_tag_name(tag), 40)
+    name = clip(_tag_name(tag), 40)
     if tag in _NOT_PLAIN:
         return f"tag {name} is not accepted: it makes {_NOT_PLAIN[tag]}, only plain data is read"
     if tag in (_STR, _INT, _FLOAT, _BOOL, _NULL, _TIMESTAMP, _SEQ, _MAP):
@@ -760,7 +569,7 @@ def _path(stack: list[_Frame]) -> str:
                 parts.append(f"[{brief(key, 30)}]")
         elif i + 1 < len(stack):
             parts.append("[(key)]")  # a list or mapping used as a key, being read
-    return _clip("".join(parts), _MAX_PATH)
+    return clip("".join(parts), _MAX_PATH)
 
 
 def _path_prefix(stack: list[_Frame]) -> str:

@@ -1,0 +1,276 @@
+"""The planning entry point: knots and options in, a :class:`~minjerk_cli.model.trajectory.Trajectory` out.
+
+:func:`plan` validates every argument first, applies the host-resource
+policy (a problem larger than this process may allocate is refused before
+anything is allocated), runs the method and scores the result.  Writing and
+reporting a trajectory are the serializers' work (:mod:`minjerk_cli.output`).
+No printing, no command-line imports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from minjerk_cli.api.fit import fit_duration as fit
+from minjerk_cli.api.retiming import retime_with_info
+from minjerk_cli.core import metrics
+from minjerk_cli.core.resample import output_times, resample
+from minjerk_cli.errors import InputError, NumericalError
+from minjerk_cli.io import config as config_module
+from minjerk_cli.model.knots import Knots
+from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.score import Violation
+from minjerk_cli.model.trajectory import FitInfo, Trajectory
+from minjerk_cli.model.validate import number
+from minjerk_cli.resources import WORKING_ARRAYS, available_memory
+from minjerk_cli.solvers import get_solver, methods_with
+
+__all__ = ["DEFAULT_METHOD", "plan"]
+
+#: The method a robot should get unless it asks for another: the continuous optimum.
+DEFAULT_METHOD = "quintic"
+
+
+def _check_memory(knots: Knots, columns: int) -> None:
+    """Refuse a problem this process cannot hold, before allocating it."""
+    n_samples = int(knots.knot_index[-1]) + 1
+    need = n_samples * columns * 8 * WORKING_ARRAYS
+    have = available_memory()
+    if need > 0.8 * have:
+        h_ok = knots.sample_period * need / (0.8 * have)
+        raise NumericalError(
+            f"{knots.source}: sample_period: h = {knots.sample_period:g} s gives {n_samples:,} samples x "
+            f"{columns} {'joints' if columns == knots.n_joints else 'columns'}, about {need / 2**30:.1f} GiB of working memory, but this process can use "
+            f"{have / 2**30:.1f} GiB; use h >= {h_ok:.3g} s (and resample to the controller rate if needed)"
+        )
+
+
+def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
+    """``values`` as (B, L, J), validated against the table."""
+    if values is None:
+        return None
+    try:
+        arr = np.asarray(values)
+        if arr.dtype.kind not in "fiub":
+            raise TypeError
+        arr = arr.astype(float, copy=False)
+    except (TypeError, ValueError):
+        raise InputError(f"values: expected real numbers of shape (B, {knots.n_knots}, {knots.n_joints}), got "
+                         f"{type(values).__name__}" + (f" of {np.asarray(values, dtype=object).dtype}"
+                                                       if hasattr(values, "__len__") else ""),
+                         keyword="values") from None
+    if arr.ndim == 2:
+        arr = arr[None]
+    if arr.ndim != 3 or arr.shape[1:] != knots.values.shape:
+        raise InputError(f"values: expected shape (B, {knots.n_knots}, {knots.n_joints}) (tables on the knots' "
+                         f"times), got {arr.shape}", keyword="values")
+    if arr.shape[0] < 1:
+        raise InputError("values: an empty batch", keyword="values")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        b, i, j = np.argwhere(bad)[0]
+        raise InputError(f"values[{b}][{i}][{j}]: expected a finite number, got {float(arr[b, i, j])!r}",
+                         keyword="values")
+    return arr
+
+
+def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
+           progress: Callable | None, knots_file: str | None) -> Trajectory:
+    spec = get_solver(method)
+    problem = Problem.from_knots(knots, values)
+    _check_memory(knots, problem.n_joints)
+    result = spec(problem, config, progress=progress)
+    if not np.isfinite(result.samples).all():
+        raise NumericalError(f"{knots.source}: the {method} method produced non-finite samples "
+                             "(values too large for double precision?)")
+    with np.errstate(over="ignore", invalid="ignore"):
+        # a continuous form's derivatives are what the score's peaks come from; the differences
+        # of a discrete result the score computes tile by tile itself, bit for bit as the
+        # trajectory's derivatives will be when first asked for
+        derivatives = (metrics.continuous_derivatives(result.continuous, problem.times)
+                       if result.continuous is not None else None)
+        score = metrics.score(result, derivatives)
+    return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=derivatives,
+                      config=config, knots_file=knots_file, batch=None if values is None else values.shape[0],
+                      make_derivatives=lambda: _differences(result), continuous_methods=tuple(methods_with("continuous")))
+
+
+def _differences(result) -> dict[str, np.ndarray]:
+    with np.errstate(over="ignore", invalid="ignore"):
+        return metrics.differences(result.samples, result.problem.h)
+
+
+#: How many whole numbers of output periods either side of the duration are tried for a hint.
+_HINT_SEARCH = 20000
+
+
+def _check_output_period(knots: Knots, period: float) -> None:
+    """Refuse an output period the duration is not a whole number of, suggesting durations that work."""
+    try:
+        output_times(0.0, knots.duration, period, "output_period")
+    except InputError as exc:
+        count = knots.duration / period if np.isfinite(period) and period > 0 else None
+        if count is None or not np.isfinite(count):
+            raise
+
+        def works(k: int) -> bool:
+            try:
+                knots.with_duration(k * period)
+                return True
+            except InputError:
+                return False
+
+        base = int(np.floor(count))
+        below = next((k for k in range(base, max(0, base - _HINT_SEARCH), -1) if k >= 1 and works(k)), None)
+        above = next((k for k in range(base + 1, base + 1 + _HINT_SEARCH) if works(k)), None)
+        found = [f"{float(f'{k * period:.12g}'):g} s" for k in (below, above) if k is not None]
+        if not found:
+            raise
+        raise InputError(f"{knots.source}: output_period {period:g}: the duration {knots.duration:g} s is {count:.6g} periods, not a "
+                         f"whole number; durations that keep the knots on the h = {knots.sample_period:g} s grid and "
+                         f"are whole numbers of periods: {' or '.join(found)}", keyword="output_period") from exc
+
+
+def _attach_output(traj: Trajectory, period: float, *, fitting: bool) -> None:
+    """The trajectory on the grid ``0, p, ..., T`` and its limit violations."""
+    table = traj.knots
+    try:
+        output_times(0.0, table.duration, period)
+    except InputError:
+        if not fitting:
+            raise
+        # a duration the period does not divide: the fit moves on
+        traj.output_violations = [Violation("-", "grid", float("nan"), period, table.duration, -1)]
+        return
+    out = resample(traj.times, traj.result.samples, period, traj.result.continuous, traj.method,
+                   rest=table.at_rest)
+    traj.output = out
+    traj.output_violations = metrics.violations(out.times, out.samples, out.derivatives, table.limits,
+                                                table.joints)
+
+
+def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, config: dict | str | Path | None = None,
+         knot_tolerance: float | None = None, output_period: float | None = None, fit_duration: bool = False,
+         retime: str | None = None, weight: float | None = None, progress: Callable[..., None] | None = None,
+         knots_file: str | None = None, **options: Any) -> Trajectory:
+    """Plan a minimum-jerk trajectory through ``knots``.
+
+    Parameters
+    ----------
+    knots : Knots
+        From :class:`~minjerk_cli.Knots` or :func:`~minjerk_cli.load_knots`.
+    method : str
+        ``quintic`` (default: the continuous optimum), ``exact`` (the paper's
+        discrete problem), ``network`` (the paper's method), ``trig``,
+        ``tolerance`` or ``soft``.
+    values : array_like, shape (B, L, J), optional
+        Many tables on the knots' times, planned in one factorization;
+        ``positions`` is then (B, N+1, J) and ``traj[b]`` is table b.
+    config : dict, path or None
+        A configuration (``configs/default.yaml`` schema) the options apply over.
+    knot_tolerance : float, optional
+        A +- band [units] on every interior knot (replaces the table's);
+        only for methods that use bands.
+    output_period : float, optional
+        Also give the trajectory on the grid ``0, p, ..., T`` [s].
+    fit_duration : bool
+        Plan with the shortest duration on the h grid that meets the limits
+        (one factor on every knot time).
+    retime : {"jerk", "time", "time-jerk"}, optional
+        Choose the knot times first (:func:`~minjerk_cli.api.retiming.retime`);
+        ``weight`` is the time weight of ``"time-jerk"``.
+    progress : callable, optional
+        Called by methods that report progress (the network) with keywords.
+    knots_file : str, optional
+        Recorded in the report.
+    **options
+        Configuration keys as keywords: ``step=0.001``, ``restarts=3``,
+        ``network_tolerance=1e-8``, ``exact_method="banded"`` (see
+        :func:`minjerk_cli.io.config.option_names`).
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    InputError
+        Bad arguments or options (one line naming them); a method that
+        cannot honour the table (bands, boundary states).
+    NumericalError
+        Divergence, lost accuracy, a problem larger than this process may allocate.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> knots = mj.load_knots("sample_knots/puma560.yaml")
+    >>> traj = mj.plan(knots, method="exact")
+    >>> traj.positions.shape, float(traj.score.knot_error_max.max()) < 1e-9
+    ((71, 6), True)
+    """
+    knots = _checked_table(knots, method, knot_tolerance)
+    cfg = config_module.from_options(config, options)
+    batch = _batch_values(knots, values)
+    output_period = _check_timing(knots, batch is not None, output_period, fit_duration, retime, weight)
+    retimed = None
+    if retime is not None:
+        knots, retimed = retime_with_info(knots, retime, weight, output_period)
+    if output_period is not None and not fit_duration:
+        _check_output_period(knots, output_period)  # a bad period fails before planning
+
+    def make(table: Knots) -> Trajectory:
+        traj = _solve(table, method, cfg, batch, progress, knots_file)
+        if output_period is not None:
+            _attach_output(traj, output_period, fitting=fit_duration)
+        return traj
+
+    traj = _fitted(knots, make) if fit_duration else make(knots)
+    traj.retimed = retimed
+    return traj
+
+
+def _fitted(knots: Knots, make: Callable[[Knots], Trajectory]) -> Trajectory:
+    """The plan at the shortest duration that meets the limits, with how it was found."""
+    found = fit(knots, make)
+    traj = found.plan
+    traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,
+                       tried=found.tried)
+    return traj
+
+
+def _checked_table(knots: Knots, method: str, knot_tolerance: float | None) -> Knots:
+    """The table with its band, refused where the method cannot honour it."""
+    if not isinstance(knots, Knots):
+        raise InputError(f"knots: expected mj.Knots (from mj.Knots(...) or mj.load_knots(path)), "
+                         f"got {type(knots).__name__}", keyword="knots")
+    caps = get_solver(method).capabilities
+    if knot_tolerance is not None:
+        if not caps.tolerance_bands:
+            raise InputError(f"knot_tolerance: the {method} method does not use tolerance bands; methods that do: "
+                             f"{', '.join(methods_with('tolerance_bands'))}", keyword="knot_tolerance")
+        knots = knots.with_tolerance(knot_tolerance)
+    if not knots.at_rest and not caps.boundary_states:
+        raise InputError(f"{knots.source}: start/end: the {method} method plans only rest-to-rest motions; "
+                         f"methods that honour start and end states: {', '.join(methods_with('boundary_states'))}",
+                         keyword="method")
+    return knots
+
+
+def _check_timing(knots: Knots, batch: bool, output_period: Any, fit_duration: bool, retime: str | None,
+                  weight: Any) -> float | None:
+    """Refuse timing options that do not go together; the output period, validated."""
+    if batch and (fit_duration or output_period is not None or retime is not None):
+        raise InputError("values: a batch is planned as given; fit_duration, retime and output_period take one "
+                         "table", keyword="values")
+    if retime is not None and fit_duration:
+        raise InputError("retime: choosing the knot times already sets the duration; drop fit_duration",
+                         keyword="retime")
+    if retime is None and weight is not None:
+        raise InputError(f"weight: only for retime='time-jerk', got weight = {weight!r} without it", keyword="weight")
+    if output_period is None:
+        return None
+    return number(output_period, knots.source, "output_period", positive=True, keyword="output_period")

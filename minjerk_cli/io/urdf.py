@@ -1,0 +1,131 @@
+"""URDF: joint limits read from ``<joint><limit .../></joint>``, in SI units.
+
+Only ``<joint name type>`` elements directly under ``<robot>`` and their
+``<limit lower upper velocity effort/>`` are read; a DOCTYPE or ENTITY
+declaration and unexpanded xacro are refused.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from minjerk_cli.errors import InputError
+from minjerk_cli.io.files import read_text
+from minjerk_cli.messages import brief
+from minjerk_cli.model.limits import DescribedJoint
+from minjerk_cli.model.validate import number
+
+__all__ = ["URDF_KINDS", "read_urdf"]
+
+URDF_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+_XACRO_NS = "{http://www.ros.org/wiki/xacro}"
+
+
+# entity declarations only appear inside a DOCTYPE; refusing both keeps
+# entity-expansion bombs out whatever the XML parser would do with them
+_DTD = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+def _urdf_limit(node: ET.Element, name: str, kind: str, source: str) -> DescribedJoint:
+    limit = node.find("limit")
+    if limit is None:
+        return DescribedJoint(name=name, kind=kind)
+
+    def attr(key: str) -> float | None:
+        raw = limit.get(key)
+        if raw is None:
+            return None
+        return number(raw, source, f"joint {name}: limit.{key}")
+
+    lower, upper, velocity = attr("lower"), attr("upper"), attr("velocity")
+    effort = attr("effort")  # validated, not used: the plan is kinematic
+    for key, value in (("velocity", velocity), ("effort", effort)):
+        if value is not None and value < 0:
+            raise InputError.at(source, f"joint {name}: limit.{key}", f"must be >= 0, got {value:g}")
+    position = None
+    if kind in ("revolute", "prismatic"):
+        # the URDF spec defaults a missing bound to 0, and ros_control enforces it so
+        lo = 0.0 if lower is None else lower
+        hi = 0.0 if upper is None else upper
+        if lo > hi:
+            raise InputError.at(source, f"joint {name}: limit.lower", f"{lo:g} is above limit.upper {hi:g}")
+        position = (lo, hi)
+    # velocity="0" is the usual "unspecified" in hand-written URDFs; as a
+    # real limit it would forbid any motion
+    return DescribedJoint(name=name, kind=kind, position=position,
+                          velocity=velocity if velocity else None)
+
+
+def read_urdf(path: str | Path) -> dict[str, DescribedJoint]:
+    """Joint limits from a URDF file.
+
+    Only ``<joint name type>`` elements directly under ``<robot>`` and their
+    ``<limit lower upper velocity effort/>`` are read: no links, meshes or
+    kinematics.  URDF has no acceleration or jerk limits.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    dict of str -> DescribedJoint
+        Every joint by name, in file order, limits in SI units (rad or m).
+        A ``continuous`` joint has no position range; a missing ``lower`` or
+        ``upper`` of a revolute/prismatic joint is 0, as the URDF spec says;
+        ``velocity="0"`` means "not given".
+
+    Raises
+    ------
+    InputError
+        Unreadable or malformed XML, a DOCTYPE or ENTITY declaration, an
+        unexpanded xacro file, a non-numeric attribute, ``lower > upper`` or
+        a negative velocity or effort.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> urdf = pathlib.Path(tempfile.mkdtemp()) / "arm.urdf"
+    >>> _ = urdf.write_text(
+    ...     '<robot name="arm">'
+    ...     '<joint name="shoulder" type="revolute">'
+    ...     '<limit lower="-1.5" upper="1.5" velocity="0.35" effort="80"/></joint>'
+    ...     '<joint name="wrist" type="continuous"><limit velocity="2" effort="5"/></joint>'
+    ...     '</robot>')
+    >>> joints = read_urdf(urdf)
+    >>> joints["shoulder"].position, joints["shoulder"].velocity
+    ((-1.5, 1.5), 0.35)
+    >>> joints["wrist"].kind, joints["wrist"].position
+    ('continuous', None)
+    """
+    path = Path(path)
+    source = str(path)
+    text = read_text(path, "a file")
+    if _DTD.search(text):
+        raise InputError(f"{source}: the URDF contains a DOCTYPE or ENTITY declaration; these are refused "
+                         "(entity expansion can exhaust memory) and a URDF never needs them; remove it")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError(f"{source}: invalid XML: {exc}") from None
+    if any(el.tag.startswith(_XACRO_NS) for el in root.iter() if isinstance(el.tag, str)):
+        raise InputError(f"{source}: is a xacro file, not a URDF; expand it first: xacro {path.name} > robot.urdf")
+    if root.tag != "robot":
+        raise InputError(f"{source}: expected a URDF with a <robot> root element, got <{root.tag}>")
+    out: dict[str, DescribedJoint] = {}
+    for index, node in enumerate(root.findall("joint"), start=1):
+        name = node.get("name")
+        if not name or not name.strip():
+            raise InputError.at(source, f"joint #{index}", "has no name attribute")
+        kind = node.get("type")
+        if kind not in URDF_KINDS:
+            raise InputError.at(source, f"joint {name}: type",
+                                f"got {brief(kind)}; a URDF joint type is one of {', '.join(URDF_KINDS)}")
+        if name in out:
+            raise InputError.at(source, f"joint {name}", "appears more than once (URDF joint names are unique)")
+        out[name] = _urdf_limit(node, name, kind, source)
+    return out

@@ -1,0 +1,155 @@
+"""The time grid of the discrete problem: knots on multiples of ``h``, far enough apart.
+
+Simon (1993), section 3: the knots sit on the ``h`` grid (Eq. 16), at least
+three samples apart, so that the end conditions of Eq. (20) and the knot
+constraints never fall on the same sample.  Times are kept at 12 significant
+digits so that reports and durations read as the user wrote them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from minjerk_cli.errors import InputError
+
+__all__ = [
+    "GRID_RTOL",
+    "MAX_SAMPLES",
+    "MIN_KNOT_SPACING",
+    "MIN_TWO_KNOT_SAMPLES",
+    "check_spacing",
+    "finish_times",
+    "grid_indices",
+    "grid_times",
+    "seconds",
+]
+
+#: Knots closer than this many samples would put two constraints of Eq. (20)
+#: on neighbouring samples (the paper's grid has M = 10).
+MIN_KNOT_SPACING = 3
+
+#: A two-knot table holds three samples at rest at each end (theta_0..theta_2
+#: and theta_{N-2}..theta_N), so it needs N >= 5.
+MIN_TWO_KNOT_SAMPLES = 5
+
+#: Relative slack when deciding that a time is a whole number of samples.
+GRID_RTOL = 1e-9
+
+#: Above 2**53 a float cannot tell neighbouring sample indices apart (and the
+#: index soon overflows int64), so the grid checks would be meaningless.
+MAX_SAMPLES = 2**53
+
+
+def grid_times(index: np.ndarray, h: float) -> np.ndarray:
+    """Times ``index * h`` [s] at 12 significant digits.
+
+    Drops the last-bit noise of the product (132 * 0.1 = 13.200000000000001)
+    so reports and durations read as the user wrote them; 12 digits keep
+    every grid point distinct for any N the memory check allows.
+    """
+    return np.array([seconds(t) for t in np.asarray(index) * h])
+
+
+def seconds(t: float) -> float:
+    """A time [s] at 12 significant digits, as reports and durations show it (13.2, not 13.200000000000001)."""
+    return float(f"{float(t):.12g}")
+
+
+def _check_sample_count(samples: float, h: float, duration: float, source: str) -> None:
+    """Refuse a grid whose sample count no index can hold (``samples`` may be inf)."""
+    if not samples <= MAX_SAMPLES:
+        raise InputError.at(
+            source, "sample_period",
+            f"h = {h:g} s gives {samples:.3g} samples over T = {duration:g} s, more than the "
+            f"{MAX_SAMPLES:.3g} a sample index can hold (and far more than memory); use a larger sample_period",
+        )
+
+
+def grid_indices(times: np.ndarray, h: float, source: str, fieldname: str) -> np.ndarray:
+    """Sample index of each time, or an InputError for a time off the grid."""
+    with np.errstate(over="ignore"):  # a denormal h: the count is inf, refused next
+        ratio = times / h
+    _check_sample_count(float(np.max(np.abs(ratio))), h, float(np.max(np.abs(times))), source)
+    index = np.rint(ratio)
+    off = np.abs(ratio - index) > GRID_RTOL * np.maximum(1.0, np.abs(ratio))
+    if off.any():
+        j = int(np.argmax(off))
+        raise InputError.at(
+            source, f"{fieldname}[{j}]",
+            f"knot {j + 1} at t = {times[j]:g} s is not on the sample grid of h = {h:g} s "
+            f"({ratio[j]:.6g} samples); use a multiple of h, e.g. {np.floor(ratio[j]) * h:g} "
+            f"or {np.ceil(ratio[j]) * h:g}",
+        )
+    return index.astype(np.int64)
+
+
+def check_spacing(index: np.ndarray, times: np.ndarray, h: float, source: str, fieldname: str) -> None:
+    gaps = np.diff(index)
+    if index.size == 2 and gaps[0] < MIN_TWO_KNOT_SAMPLES:
+        raise InputError.at(
+            source, fieldname,
+            f"a two-knot table needs at least {MIN_TWO_KNOT_SAMPLES} samples between its knots "
+            f"(three samples rest at each end), got {int(gaps[0])} at h = {h:g} s; "
+            f"use a duration of at least {MIN_TWO_KNOT_SAMPLES * h:g} s or a smaller sample_period",
+        )
+    close = np.flatnonzero(gaps < MIN_KNOT_SPACING)
+    if close.size:
+        j = int(close[0])
+        raise InputError.at(
+            source, fieldname,
+            f"knots {j + 1} and {j + 2} (t = {times[j]:g} s and {times[j + 1]:g} s) are "
+            f"{int(gaps[j])} sample(s) apart at h = {h:g} s; knots must be at least "
+            f"{MIN_KNOT_SPACING} samples ({MIN_KNOT_SPACING * h:g} s) apart",
+        )
+
+
+def _equal_times(duration: float, n_knots: int, h: float, source: str) -> np.ndarray:
+    """Eq. (15): L knots equally spaced over [0, T], each on the h grid (Eq. 16)."""
+    per_interval = duration / ((n_knots - 1) * h)
+    _check_sample_count(per_interval * (n_knots - 1), h, duration, source)
+    whole = round(per_interval)
+    if abs(per_interval - whole) > GRID_RTOL * max(1.0, per_interval) or whole < 1:
+        # suggest only spacings that _check_spacing accepts
+        # the controller period is fixed: suggest durations at this h, not another h
+        fewest = MIN_TWO_KNOT_SAMPLES if n_knots == 2 else MIN_KNOT_SPACING
+        options = sorted({max(m, fewest) for m in (math.floor(per_interval), math.ceil(per_interval))})
+        hint = " or ".join(f"{seconds(m * (n_knots - 1) * h):g} s (M = {m})" for m in options)
+        raise InputError.at(
+            source, "duration",
+            f"T/((L-1)h) = {duration:g}/({n_knots - 1}*{h:g}) = {per_interval:.6g} samples per knot "
+            f"interval is not a whole number; at h = {h:g} s use a duration of {hint}, or give explicit times",
+        )
+    index = np.arange(n_knots, dtype=np.int64) * whole
+    return grid_times(index, h)
+
+
+def finish_times(
+    times: np.ndarray | None, duration: float | None, n_knots: int, h: float, source: str,
+) -> np.ndarray:
+    if times is None:
+        if duration is None:
+            raise InputError.at(
+                source, "duration",
+                "missing: give the duration T in seconds (knots equally spaced) or explicit times",
+            )
+        times = _equal_times(duration, n_knots, h, source)
+    else:
+        if times.size != n_knots:
+            raise InputError.at(source, "times", f"has {times.size} entries but there are {n_knots} knots")
+        if abs(times[0]) > GRID_RTOL * h:
+            raise InputError.at(source, "times[0]", f"the first knot must be at t = 0, got {times[0]:g}")
+        steps = np.diff(times)
+        if (steps <= 0).any():
+            j = int(np.argmax(steps <= 0))
+            raise InputError.at(
+                source, f"times[{j + 1}]",
+                f"knot times must increase: knot {j + 2} at t = {times[j + 1]:g} s is not after "
+                f"knot {j + 1} at t = {times[j]:g} s",
+            )
+    fieldname = "times" if duration is None else "duration"
+    index = grid_indices(times, h, source, fieldname)
+    on_grid = grid_times(index, h)
+    check_spacing(index, on_grid, h, source, fieldname)
+    return on_grid

@@ -1,0 +1,130 @@
+"""The score of a trajectory as data: per-joint figures and the limits it breaks.
+
+:func:`minjerk_cli.core.metrics.score_samples` computes a :class:`Score`; the
+report, the tables and the checks read it.  Arrays have one entry per column
+(per joint, or per joint of every table of a batch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+__all__ = ["DERIVATIVES", "SCALING", "Score", "Violation"]
+
+#: Derivative names and orders used throughout (reports, CSV, limits).
+DERIVATIVES = (("velocity", 1), ("acceleration", 2), ("jerk", 3))
+#: The derivative quantities a limit can bound, with the power of 1/T they scale with.
+SCALING = {"velocity": 1, "acceleration": 2, "jerk": 3}
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One joint limit a trajectory breaks.
+
+    Attributes
+    ----------
+    joint : str
+    quantity : {"position", "velocity", "acceleration", "jerk"}
+    peak : float
+        The extreme value beyond the range (position) or the largest magnitude [units/s^k].
+    limit : float
+        The bound it crosses.
+    time : float
+        When [s].
+    column : int
+        Column of the trajectory (the joint, for one table).
+    """
+
+    joint: str
+    quantity: str
+    peak: float
+    limit: float
+    time: float
+    column: int
+
+
+@dataclass(eq=False)
+class Score:
+    """Per-column figures of one trajectory (arrays of shape (K,) unless noted).
+
+    Attributes
+    ----------
+    cost : ndarray
+        Eq. (20)'s discrete jerk cost on the h grid [units^2/s^5].
+    cost_controller : ndarray
+        The jerk cost a controller stepping through the samples executes [units^2/s^5].
+    peak_jerk_controller : ndarray
+        Largest ``|Delta^3 theta| / h^3`` [units/s^3].
+    zigzag_max : ndarray
+        Largest alternating component of the samples [units].
+    cost_continuous : ndarray or None
+        Exact continuous cost, for methods with a continuous form.
+    knot_errors : ndarray, shape (L, K)
+        Trajectory minus knot value at each knot [units].
+    knot_error_rms, knot_error_max : ndarray
+        RMS and max |error| over all knots.
+    endpoint : dict of str -> ndarray, shape (2, K)
+        Velocity, acceleration, jerk at t = 0 and t = T.
+    peak : dict of str -> ndarray
+        Largest |velocity|, |acceleration|, |jerk| over the samples.
+    peak_time : dict of str -> ndarray
+        Sample time of each peak [s].
+    position_min, position_max : ndarray
+        Range of the samples [units].
+    span : ndarray
+        Range of the knot values [units] (the scale of relative figures).
+    derivatives_from : str
+        ``"continuous"`` or ``"differences"``.
+    violations : list of Violation
+        Joint limits broken on the sample grid.
+    """
+
+    cost: np.ndarray
+    cost_controller: np.ndarray
+    peak_jerk_controller: np.ndarray
+    zigzag_max: np.ndarray
+    cost_continuous: np.ndarray | None
+    knot_errors: np.ndarray
+    knot_error_rms: np.ndarray
+    knot_error_max: np.ndarray
+    endpoint: dict[str, np.ndarray]
+    peak: dict[str, np.ndarray]
+    peak_time: dict[str, np.ndarray]
+    position_min: np.ndarray
+    position_max: np.ndarray
+    span: np.ndarray
+    derivatives_from: str
+    violations: list[Violation] = field(default_factory=list)
+
+    def take(self, columns: np.ndarray, names: tuple[str, ...] | None = None) -> Score:
+        """The figures of some columns (one table of a batch), renumbered from 0."""
+        columns = np.asarray(columns)
+        first = int(columns[0])
+
+        def pick(value):
+            if isinstance(value, np.ndarray):
+                return value[..., columns]
+            if isinstance(value, dict):
+                return {k: v[..., columns] for k, v in value.items()}
+            return value
+
+        kept = [v for v in self.violations if v.column in set(columns.tolist())]
+        out = {f.name: pick(getattr(self, f.name)) for f in fields(self) if f.name != "violations"}
+        return Score(**out, violations=[
+            Violation(v.joint, v.quantity, v.peak, v.limit, v.time, v.column - first) for v in kept])
+
+    def batched(self, batch: int) -> Score:
+        """The figures with the column axis split into (B, J) and B first (a batch's view)."""
+
+        def split(value):
+            if isinstance(value, np.ndarray):
+                shaped = value.reshape(value.shape[:-1] + (batch, -1))
+                return np.moveaxis(shaped, -2, 0)
+            if isinstance(value, dict):
+                return {k: split(v) for k, v in value.items()}
+            return value
+
+        out = {f.name: split(getattr(self, f.name)) for f in fields(self) if f.name != "violations"}
+        return Score(**out, violations=list(self.violations))
