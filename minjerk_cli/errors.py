@@ -15,11 +15,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from minjerk_cli.messages import MESSAGE_LIMIT, clip
+
 __all__ = ["FolderBusyError", "InputError", "MinjerkError", "NumericalError", "OutputError"]
 
 
 class MinjerkError(Exception):
-    """Base class: a one-line, user-facing message.
+    """Base class: a one-line, user-facing message of at most 300 characters.
 
     Parameters
     ----------
@@ -30,7 +32,8 @@ class MinjerkError(Exception):
     """
 
     def __init__(self, message: str, *, keyword: str | None = None):
-        super().__init__(message)
+        # one terminal-safe line whatever the input quoted in it: escaped, the middle of a long one elided
+        super().__init__(clip(str(message), MESSAGE_LIMIT))
         self.keyword = keyword
 
     def __reduce__(self):

@@ -162,7 +162,7 @@ BAD_SETS = [
     ("network.step=", r"network\.step: expected a number, got ''$"),
     ("network.step=true", r"network\.step: expected a number, got True$"),
     ("network.step=.nan", r"network\.step: expected a finite number, got nan$"),
-    ("network.step=1" + "0" * 400, r"network\.step: expected a finite number, got 10{400}$"),
+    ("network.step=1" + "0" * 400, r"network\.step: expected a finite number, got 10+…0+$"),  # elided: one short line
     ("network.step=0", r"network\.step: must be positive, got 0$"),
     ("network.step=-1", r"network\.step: must be positive, got -1$"),
     ("network.step=[1, 2]", r"network\.step: expected a number, got \[1, 2\]$"),
@@ -192,7 +192,7 @@ def test_bad_set(assignment, pattern):
     with pytest.raises(InputError) as info:
         load_config(None, [assignment])
     message = str(info.value)
-    assert "\n" not in message
+    assert "\n" not in message and len(message) <= 300
     assert re.search(pattern, message), message
     assert exit_status(type(info.value)) == 2
 

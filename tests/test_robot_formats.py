@@ -240,12 +240,19 @@ joint_limits:
     max_effort: 20
   b:
     max_velocity: 5.0
-  c:
 """)
     joints = read_joint_limits(path)
     assert joints["a"] == DescribedJoint("a", "unknown", (-1.5, 1.5), 2.0, None, 1000.0)
     assert joints["b"] == DescribedJoint("b", "unknown")  # no flag, no limit (as in MoveIt)
-    assert joints["c"] == DescribedJoint("c", "unknown")
+
+
+@pytest.mark.parametrize(("body", "pattern"), [
+    ("joint_limits:\n  c:\n", r"joint_limits\.c: is empty; give its has_\*_limits flags and values"),
+    ("joint_limits:\n  ~: {has_velocity_limits: true, max_velocity: 1}\n", r"joint_limits: None is not a joint name"),
+])
+def test_moveit_refuses_an_empty_joint_and_a_null_name(write, body, pattern):
+    with pytest.raises(InputError, match=pattern):
+        read_joint_limits(write("joint_limits.yaml", body))
 
 
 @pytest.mark.parametrize(("body", "pattern"), [

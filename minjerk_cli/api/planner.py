@@ -42,10 +42,14 @@ def _check_memory(knots: Knots, columns: int) -> None:
     have = available_memory()
     if need > 0.8 * have:
         h_ok = knots.sample_period * need / (0.8 * have)
+        single = columns == knots.n_joints
+        remedy = (f"use h >= {h_ok:.3g} s (and resample to the controller rate if needed)" if single else
+                  f"plan at most {max(1, int(0.8 * have // (n_samples * knots.n_joints * 8 * WORKING_ARRAYS))):,} "
+                  "tables at once")
         raise NumericalError(
             f"{knots.source}: sample_period: h = {knots.sample_period:g} s gives {n_samples:,} samples x "
-            f"{columns} {'joints' if columns == knots.n_joints else 'columns'}, about {need / 2**30:.1f} GiB of working memory, but this process can use "
-            f"{have / 2**30:.1f} GiB; use h >= {h_ok:.3g} s (and resample to the controller rate if needed)"
+            f"{columns} {'joints' if single else 'columns'}, about {need / 2**30:.1f} GiB of working memory, "
+            f"but this process can use {have / 2**30:.1f} GiB; {remedy}"
         )
 
 
@@ -57,7 +61,6 @@ def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
         arr = np.asarray(values)
         if arr.dtype.kind not in "fiub":
             raise TypeError
-        arr = arr.astype(float, copy=False)
     except (TypeError, ValueError):
         raise InputError(f"values: expected real numbers of shape (B, {knots.n_knots}, {knots.n_joints}), got "
                          f"{type(values).__name__}" + (f" of {np.asarray(values, dtype=object).dtype}"
@@ -70,6 +73,8 @@ def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
                          f"times), got {arr.shape}", keyword="values")
     if arr.shape[0] < 1:
         raise InputError("values: an empty batch", keyword="values")
+    _check_memory(knots, arr.shape[0] * knots.n_joints)  # before any check as large as the batch
+    arr = arr.astype(float, copy=False)
     bad = ~np.isfinite(arr)
     if bad.any():
         b, i, j = np.argwhere(bad)[0]

@@ -54,7 +54,7 @@ OPTION_FOR = {
 
 
 #: Longest error or warning line (after ``minjerk: error: ``): the middle of a longer one is elided.
-MESSAGE_LIMIT = 400
+MESSAGE_LIMIT = 300
 EXIT_INTERRUPTED = 130
 
 
@@ -213,8 +213,8 @@ def nowrap(text: str) -> str:
 
 
 def warn(message: str) -> None:
-    """One warning line on stderr."""
-    sys.stderr.write(f"minjerk: warning: {message}\n")
+    """One warning line on stderr, terminal-safe, the middle of a long one elided."""
+    sys.stderr.write(f"minjerk: warning: {printable(message, MESSAGE_LIMIT)}\n")
 
 
 def controller_warnings(traj) -> list[str]:

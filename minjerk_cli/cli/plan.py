@@ -23,6 +23,7 @@ from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     EXIT_FAILED,
     EXIT_NUMERICAL,
+    MESSAGE_LIMIT,
     JointLimitsOption,
     UrdfOption,
     console,
@@ -135,7 +136,7 @@ def _report_batch(outcomes: list[Outcome], solver: str, base: Path, quiet: bool)
     """One error line per failed member, the table, and the batch's exit status."""
     for o in outcomes:
         if not o.ok:
-            sys.stderr.write(f"minjerk: error: {printable(o.message, 400)}\n")
+            sys.stderr.write(f"minjerk: error: {printable(o.message, MESSAGE_LIMIT)}\n")
     if not quiet:
         console().print(_batch_table(outcomes, solver, base))
     failed = sum(not o.ok for o in outcomes)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from minjerk_cli.errors import InputError
+from minjerk_cli.io.files import read_text
 from minjerk_cli.io.yaml import load
 from minjerk_cli.messages import brief
 
@@ -260,12 +261,9 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
     config = defaults()
     if path is not None:
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise InputError(f"{path}: config file not found") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"{path}: cannot read config: {exc}") from None
+        if not path.exists() and not path.is_symlink():
+            raise InputError(f"{path}: config file not found")
+        text = read_text(path, "a config file (YAML)")
         config = merge(config, load(text, str(path)) or {}, str(path))
     for text in sets:
         config = apply_set(config, text)

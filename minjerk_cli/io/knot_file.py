@@ -8,6 +8,7 @@ and MoveIt files it names (or the caller gives) merged in.
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 from typing import Any
 
@@ -243,6 +244,9 @@ def load_knots(
     InputError
         On any problem with the file, naming the file and the field.
     """
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+        raise InputError(f"path: expected the path of a knot file (str or Path), got {type(path).__name__}",
+                         keyword="knots")
     path = Path(path)
     suffix = path.suffix.lower()
     described = {"urdf": urdf, "joint_limits": joint_limits}

@@ -128,6 +128,14 @@ def _check_described(joints: tuple[str, ...], units: str, described: list, ros_s
     return from_si(units, ros_scale=ros_scale, source=described[0][1])
 
 
+def _converted(value: float, si: float, label: str, joint: str, quantity: str) -> float:
+    """A described limit in the table's units, refused where the conversion leaves double precision."""
+    if not np.isfinite(value):
+        raise InputError.at(label, f"joint {joint}", f"{quantity} limit {si:g} (SI) is beyond double precision in "
+                                                     "the knot table's units; give a limit of a physical size")
+    return value
+
+
 class _Merged:
     """Limits and their sources being merged, one source after another, a later one overriding."""
 
@@ -145,11 +153,12 @@ class _Merged:
                 if entry is None:
                     continue
                 if entry.position is not None:
-                    self.pmin[j], self.pmax[j] = entry.position[0] * scale, entry.position[1] * scale
+                    lo, hi = (_converted(v * scale, v, label, name, "position") for v in entry.position)
+                    self.pmin[j], self.pmax[j] = lo, hi
                     self.sources[name]["position"] = label
                 for q in self.mags:
                     if getattr(entry, q) is not None:
-                        self.mags[q][j] = getattr(entry, q) * scale
+                        self.mags[q][j] = _converted(getattr(entry, q) * scale, getattr(entry, q), label, name, q)
                         self.sources[name][q] = label
 
     def own(self, own: JointLimits) -> None:

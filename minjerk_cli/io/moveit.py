@@ -39,7 +39,7 @@ _MOVEIT_KEYS = tuple(_MOVEIT_FLAGS) + tuple(v for vs in _MOVEIT_FLAGS.values() f
 def _moveit_joint(name: str, spec: Any, source: str) -> DescribedJoint:
     base = f"joint_limits.{name}"
     if spec is None:
-        return DescribedJoint(name=name, kind="unknown")
+        raise InputError.at(source, base, "is empty; give its has_*_limits flags and values, or leave the joint out")
     if not isinstance(spec, dict):
         raise InputError.at(source, base, f"expected a mapping of has_*_limits flags and values, got {brief(spec)}")
     unknown = [k for k in spec if k not in _MOVEIT_KEYS]
@@ -117,4 +117,7 @@ def read_joint_limits(path: str | Path) -> dict[str, DescribedJoint]:
     table = doc["joint_limits"]
     if not isinstance(table, dict):
         raise InputError.at(source, "joint_limits", f"expected a mapping from joint name to limits, got {brief(table)}")
-    return {str(name): _moveit_joint(str(name), spec, source) for name, spec in table.items()}
+    bad = [name for name in table if not isinstance(name, str) or not name.strip()]
+    if bad:
+        raise InputError.at(source, "joint_limits", f"{brief(bad[0])} is not a joint name")
+    return {name: _moveit_joint(name, spec, source) for name, spec in table.items()}

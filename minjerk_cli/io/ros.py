@@ -17,7 +17,7 @@ import numpy as np
 from minjerk_cli.errors import InputError
 from minjerk_cli.io.files import read_text
 from minjerk_cli.io.yaml import load
-from minjerk_cli.messages import brief
+from minjerk_cli.messages import brief, clip
 from minjerk_cli.model.validate import number
 
 __all__ = ["RosTrajectory", "is_joint_trajectory", "read_joint_trajectory"]
@@ -219,8 +219,8 @@ def _points(points: Any, width: int, source: str) -> tuple[list[float], list, li
                                                f"{brief(point)}")
         extra = [k for k in point if k not in _POINT_KEYS]
         if extra:
-            raise InputError.at(source, f"{where}.{brief(extra[0], 30)}", f"unknown field; a point has "
-                                                                         f"{', '.join(_POINT_KEYS)}")
+            raise InputError.at(source, f"{where}.{clip(str(extra[0]), 30)}", f"unknown field; a point has "
+                                                                             f"{', '.join(_POINT_KEYS)}")
         for key, need in (("positions", "one position per joint"), ("time_from_start", "its time")):
             if key not in point:
                 raise InputError.at(source, f"{where}.{key}", f"missing: every point needs {need}")

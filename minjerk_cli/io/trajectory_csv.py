@@ -206,7 +206,7 @@ def _slow_table(text: str, head: list[str], source: str, first_line: int = 2) ->
     width = len(head)
     values = array.array("d")
     reader = _csv.reader(io.StringIO(text))
-    for row in reader:
+    for row in _rows(reader, source, first_line):
         line = reader.line_num + first_line - 1
         if len(row) <= 1 and not "".join(row).strip():
             continue  # a blank line
@@ -223,6 +223,19 @@ def _slow_table(text: str, head: list[str], source: str, first_line: int = 2) ->
             raise InputError.at(source, f"line {line}, column {head[col]}", f"non-finite value {brief(x)}")
         values.extend(numbers)
     return np.frombuffer(values, dtype=np.float64).reshape(-1, width).copy()
+
+
+def _rows(reader, source: str, first_line: int):
+    """The reader's rows; a cell the csv module refuses (one over its field size limit) names its line."""
+    while True:
+        try:
+            yield next(reader)
+        except StopIteration:
+            return
+        except _csv.Error as exc:
+            line = reader.line_num + first_line - 1
+            raise InputError.at(source, f"line {line}", f"malformed CSV: {exc}; a cell of a trajectory CSV "
+                                                        "holds one number") from None
 
 
 def _is_float(text: str) -> bool:

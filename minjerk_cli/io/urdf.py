@@ -31,9 +31,12 @@ _DTD = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 
 
 def _urdf_limit(node: ET.Element, name: str, kind: str, source: str) -> DescribedJoint:
-    limit = node.find("limit")
-    if limit is None:
+    limits = node.findall("limit")
+    if len(limits) > 1:
+        raise InputError.at(source, f"joint {name}", f"has {len(limits)} <limit> elements; a URDF joint has at most one")
+    if not limits:
         return DescribedJoint(name=name, kind=kind)
+    limit = limits[0]
 
     def attr(key: str) -> float | None:
         raw = limit.get(key)
@@ -53,6 +56,11 @@ def _urdf_limit(node: ET.Element, name: str, kind: str, source: str) -> Describe
         hi = 0.0 if upper is None else upper
         if lo > hi:
             raise InputError.at(source, f"joint {name}: limit.lower", f"{lo:g} is above limit.upper {hi:g}")
+        if lo == hi:
+            missing = [k for k, v in (("lower", lower), ("upper", upper)) if v is None]
+            given = f"{' and '.join(missing)} missing (the URDF default is 0)" if missing else f"both {lo:g}"
+            raise InputError.at(source, f"joint {name}: limit", f"lower and upper are {given}: the joint could not "
+                                f"move; give its range, or make it a fixed joint")
         position = (lo, hi)
     # velocity="0" is the usual "unspecified" in hand-written URDFs; as a
     # real limit it would forbid any motion

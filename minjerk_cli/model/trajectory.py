@@ -13,11 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from minjerk_cli.errors import InputError
+from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.result import Diagnostics, Result
 from minjerk_cli.model.score import Score
+from minjerk_cli.resources import available_memory
 
 __all__ = ["FitInfo", "RetimeInfo", "Trajectory"]
 
@@ -203,10 +204,27 @@ class Trajectory:
                              f"{', '.join(self.continuous_methods) or '(none)'} (or resample its samples)")
         if isinstance(derivative, bool) or not isinstance(derivative, (int, np.integer)) or not 0 <= derivative <= 5:
             raise InputError(f"derivative: expected 0 (position) to 5, got {derivative!r}")
-        times = np.atleast_1d(np.asarray(t, dtype=float))
-        if times.ndim != 1 or not np.isfinite(times).all():
-            raise InputError("t: expected finite times [s] (a number or a 1-D array)")
+        times = self._times_argument(t)
         return self._shaped(np.asarray(rep(times, int(derivative))))
+
+    def _times_argument(self, t: Any) -> np.ndarray:
+        """``t`` as a 1-D float array, refused before anything the size of the answer is allocated."""
+        try:
+            raw = np.asarray(t)
+        except (TypeError, ValueError):
+            raise InputError(f"t: expected finite times [s] (a number or a 1-D array), got {type(t).__name__}",
+                             keyword="t") from None
+        if raw.dtype.kind not in "fiub" or raw.ndim > 1:
+            raise InputError(f"t: expected finite real times [s] (a number or a 1-D array), got "
+                             f"{raw.ndim}-d {raw.dtype}", keyword="t")
+        need = raw.size * self.result.samples.shape[1] * 8 * 4  # the answer and the spline's work arrays
+        if need > 0.8 * available_memory():
+            raise NumericalError(f"t: {raw.size:,} times need about {need / 2**30:.1f} GiB; evaluate them in "
+                                 "chunks", keyword="t")
+        times = np.atleast_1d(raw.astype(float))
+        if not np.isfinite(times).all():
+            raise InputError("t: expected finite times [s] (a number or a 1-D array)", keyword="t")
+        return times
 
     # -- batches ----------------------------------------------------------
     def __len__(self) -> int:

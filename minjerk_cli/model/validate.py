@@ -20,6 +20,7 @@ from minjerk_cli.messages import brief
 __all__ = [
     "DERIVATIVE_SUFFIXES",
     "MAX_ABS_VALUE",
+    "MAX_NAME_CHARS",
     "check_joint_names",
     "check_magnitude",
     "number",
@@ -35,6 +36,8 @@ DERIVATIVE_SUFFIXES = ("velocity", "acceleration", "jerk")
 MAX_ABS_VALUE = 1e100
 
 
+#: Longest joint name: a name becomes the name of its plot file, which the file system bounds.
+MAX_NAME_CHARS = 100
 #: Characters a joint name may not contain: they would break the CSV header or the ROS YAML.
 _BAD_NAME_CHARS = (",", '"', "\n", "\r")
 
@@ -58,6 +61,9 @@ def check_joint_names(joints: tuple[str, ...], source: str, fieldname: str) -> N
     for j in joints:
         if not j.strip():
             raise InputError.at(source, fieldname, "a joint name is empty")
+        if len(j) > MAX_NAME_CHARS:
+            raise InputError.at(source, fieldname, f"joint name {brief(j)} is {len(j)} characters long; use at most "
+                                                   f"{MAX_NAME_CHARS} (each joint names its own plot file)")
         if j != j.strip():
             raise InputError.at(source, fieldname, f"joint name {brief(j)} has leading or trailing white space; "
                                                    "remove it")
