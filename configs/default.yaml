@@ -23,7 +23,7 @@ network:
   # times the span
   tolerance: 1.0e-9
   # stop at this network time even if not converged (reported as converged: false; minjerk plan
-  # then exits 3 unless --allow-unconverged)
+  # then exits 3 unless --allow-unconverged); at most 1e12
   max_time: 100000.0
   # initial theta: trig (the paper's choice: the minimum-jerk trigonometric spline), quintic,
   # linear or zeros
@@ -53,7 +53,8 @@ annealing:
   # how many further minima to find after the first (the paper: 10; at most 1000)
   restarts: 10
   # largest perturbation, as an RMS over the theta neurons in the knot units: each restart adds
-  # r*u*sqrt(n) with u uniform on the unit sphere and r uniform in [0, perturbation]
+  # r*u*sqrt(n) with u uniform on the unit sphere and r uniform in [0, perturbation] (at most
+  # 1e6)
   perturbation: 10.0
   # random seed for the perturbations (same seed, same run; >= 0)
   seed: 0
@@ -61,5 +62,5 @@ annealing:
 soft:
   # w: the soft solver minimizes sum S_i^2 + (w/2) sum (theta_k - phi_k)^2 over the interior
   # knots (the paper's objective and the penalty its constraint weight c applies); end values
-  # and rest samples stay exact
+  # and rest samples stay exact; at most 1e12 (for exact knots use the exact solver)
   knot_weight: 1.0

@@ -158,7 +158,7 @@ def test_set_types_by_default(assignment, value, kind):
 
 
 BAD_SETS = [
-    ("network.step=abc", r"^--set: network\.step: expected a number, got 'abc'$"),
+    ("network.step=abc", r"^sets: network\.step: expected a number, got 'abc'$"),
     ("network.step=", r"network\.step: expected a number, got ''$"),
     ("network.step=true", r"network\.step: expected a number, got True$"),
     ("network.step=.nan", r"network\.step: expected a finite number, got nan$"),
@@ -179,11 +179,11 @@ BAD_SETS = [
     ("network.constraint_weight=[1, 0]", r"network\.constraint_weight: every weight must be positive, got \[1, 0\]$"),
     ("network.constraint_weight=-1", r"network\.constraint_weight: must be positive, got -1$"),
     ("network.constraint_weight=[1, x]", r"network\.constraint_weight: expected a number, got 'x'$"),
-    ("network.stepp=1", r"^--set: network\.stepp: unknown key; keys of network: integrator, step, "),
-    ("netwrk.step=1", r"^--set: netwrk: unknown section; known sections: exact, network, annealing, soft$"),
-    ("network.step", r"^--set 'network\.step': expected section\.key=value"),
-    ("step=1", r"^--set 'step=1': expected section\.key=value"),
-    ("network.a.b=1", r"^--set 'network\.a\.b=1': expected section\.key=value"),
+    ("network.stepp=1", r"^sets: network\.stepp: unknown key; keys of network: integrator, step, "),
+    ("netwrk.step=1", r"^sets: netwrk: unknown section; known sections: exact, network, annealing, soft$"),
+    ("network.step", r"^sets 'network\.step': expected section\.key=value"),
+    ("step=1", r"^sets 'step=1': expected section\.key=value"),
+    ("network.a.b=1", r"^sets 'network\.a\.b=1': expected section\.key=value"),
 ]
 
 

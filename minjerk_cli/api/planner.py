@@ -144,14 +144,14 @@ def _attach_output(traj: Trajectory, period: float, *, fitting: bool) -> None:
     """The trajectory on the grid ``0, p, ..., T`` and its limit violations."""
     table = traj.knots
     try:
-        output_times(0.0, table.duration, period)
+        output_times(0.0, table.duration, period, "output_period")
     except InputError:
         if not fitting:
             raise
         # a duration the period does not divide: the fit moves on
         traj.output_violations = [Violation("-", "grid", float("nan"), period, table.duration, -1)]
         return
-    out = resample(traj.times, traj.result.samples, period, traj.result.continuous, traj.method,
+    out = resample(traj.times, traj.result.samples, period, traj.result.continuous, traj.method, option="output_period",
                    rest=table.at_rest)
     traj.output = out
     traj.output_violations = metrics.violations(out.times, out.samples, out.derivatives, table.limits,

@@ -77,8 +77,10 @@ class SweepResult:
         }
 
 
-def parse_range(text: str) -> tuple[str, str, np.ndarray]:
+def parse_range(text: str, option: str = "set_range") -> tuple[str, str, np.ndarray]:
     """Parse ``section.key=start:stop:step`` (stop included) or ``section.key=v1,v2,...``.
+
+    ``option`` names the range in messages (the command line passes its ``--set-range``).
 
     Returns
     -------
@@ -90,13 +92,13 @@ def parse_range(text: str) -> tuple[str, str, np.ndarray]:
     InputError
         Unknown or non-numeric key, malformed range, empty or huge range.
     """
-    section, key, raw = parse_assignment(text, "--set-range")
+    section, key, raw = parse_assignment(text, option)
     param = SCHEMA[section][key]
     numeric = param.weights or (isinstance(param.default, (int, float)) and not isinstance(param.default, bool))
     if not numeric:
-        raise InputError(f"--set-range {section}.{key}: not a numeric key (its default is {param.default!r}); "
+        raise InputError(f"{option} {section}.{key}: not a numeric key (its default is {param.default!r}); "
                          "only numbers can be swept")
-    what = f"--set-range {text!r}"
+    what = f"{option} {text!r}"
     try:
         if ":" in raw:
             parts = [float(p) for p in raw.split(":")]
@@ -113,6 +115,8 @@ def parse_range(text: str) -> tuple[str, str, np.ndarray]:
             values = np.array([float(f"{v:.12g}") for v in values])
         else:
             values = np.array([float(p) for p in raw.split(",")])
+    except InputError:
+        raise
     except ValueError:
         raise InputError(f"{what}: expected start:stop:step (stop included) or a comma list, "
                          "e.g. network.constraint_weight=0.2:1.4:0.2") from None
@@ -156,13 +160,13 @@ def sweep(
     if joints:
         unknown = [j for j in joints if j not in knots.joints]
         if unknown:
-            raise InputError(f"--joint {unknown[0]!r}: not a joint of {knots.source}; "
-                             f"its joints are {', '.join(knots.joints)}")
+            raise InputError(f"joints: {unknown[0]!r} is not a joint of {knots.source}; "
+                             f"its joints are {', '.join(knots.joints)}", keyword="joint")
         cols = [knots.joints.index(j) for j in joints]
     else:
         cols = list(range(knots.n_joints))
     # validate every value before the first (possibly long) plan
-    configs = [merge(config, {section: {key: float(v)}}, "--set-range") for v in values]
+    configs = [merge(config, {section: {key: float(v)}}, "set_range") for v in values]
     cost, rms, worst, converged, infos = [], [], [], [], []
     for i, (value, cfg) in enumerate(zip(values, configs, strict=True)):
         if progress is not None:

@@ -50,6 +50,11 @@ OPTION_FOR = {
     "weight": "--weight",
     "joint_limits": "--joint-limits",
     "urdf": "--urdf",
+    "joint": "--joint",
+    "set_range": "--set-range",
+    "sets": "--set",
+    "period": "--period",
+    "jobs": "--jobs",
 }
 
 

@@ -54,7 +54,7 @@ def compare_command(
     check_format(fmt_name)
     if not (trig or quintic):
         raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
-    config = load_config(config_file, sets or ())
+    config = load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, None)
     outdir = Path(out) if out is not None else None
     if outdir is not None:

@@ -77,7 +77,7 @@ def plan_command(
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     if fmt_name not in TRAJECTORY_FORMATS:
         raise InputError(f"--format {fmt_name!r}: expected one of {', '.join(TRAJECTORY_FORMATS)}")
-    config = load_config(config_file, sets or ())
+    config = load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
     load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits)
     write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale)

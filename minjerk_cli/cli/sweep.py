@@ -51,8 +51,8 @@ def sweep_command(
 ) -> None:
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
     check_format(fmt_name)
-    config = load_config(config_file, sets or ())
-    section, key, values = parse_range(set_range)
+    config = load_config(config_file, sets or (), sets_name="--set")
+    section, key, values = parse_range(set_range, "--set-range")
     plan_options(solver, tolerance)
     table = load_table(knots, sample_period, duration, tolerance)
     outdir = Path(out) if out is not None else default_outdir(knots) / "sweep"

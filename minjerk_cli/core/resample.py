@@ -50,7 +50,7 @@ class Resampled:
     period: float
 
 
-def output_times(start: float, stop: float, period: float, option: str = "--output-period") -> np.ndarray:
+def output_times(start: float, stop: float, period: float, option: str = "output_period") -> np.ndarray:
     """``start, start + p, ..., stop``; ``stop - start`` must be a whole number of periods."""
     if not (np.isfinite(period) and period > 0):
         raise InputError(f"{option}: must be a positive number of seconds, got {period!r}")
@@ -63,7 +63,7 @@ def output_times(start: float, stop: float, period: float, option: str = "--outp
         hint = " or ".join(f"{float(f'{k * period:.12g}'):g} s" for k in sorted({below, above}))
         raise InputError(f"{option} {period:g}: the duration {span:g} s is {count:.6g} periods, not a whole "
                          f"number; plan a duration of {hint} (a whole number of periods)",
-                         keyword="output_period" if option == "output_period" else None)
+                         keyword=option if option.isidentifier() else None)
     if whole + 1 > MAX_OUTPUT_SAMPLES:
         raise InputError(f"{option} {period:g}: {whole + 1} output samples; at most {MAX_OUTPUT_SAMPLES}")
 
@@ -125,7 +125,7 @@ def _column_scale(samples: np.ndarray) -> np.ndarray:
 
 
 def resample(times: np.ndarray, samples: np.ndarray, period: float, continuous=None,
-             what: str | None = None, option: str = "--output-period", rest: bool | None = None) -> Resampled:
+             what: str | None = None, option: str = "period", rest: bool | None = None) -> Resampled:
     """A trajectory on the grid ``0, p, ..., T``.
 
     Parameters

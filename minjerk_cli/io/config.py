@@ -83,8 +83,8 @@ SCHEMA: dict[str, dict[str, Param]] = {
         ),
         "max_time": Param(
             1e5, "stop at this network time even if not converged (reported as converged: false; minjerk plan "
-            "then exits 3 unless --allow-unconverged)",
-            positive=True,
+            "then exits 3 unless --allow-unconverged); at most 1e12",
+            positive=True, maximum=1e12,
         ),
         "init": Param(
             "trig",
@@ -120,8 +120,8 @@ SCHEMA: dict[str, dict[str, Param]] = {
         "perturbation": Param(
             10.0,
             "largest perturbation, as an RMS over the theta neurons in the knot units: each restart "
-            "adds r*u*sqrt(n) with u uniform on the unit sphere and r uniform in [0, perturbation]",
-            minimum=0.0,
+            "adds r*u*sqrt(n) with u uniform on the unit sphere and r uniform in [0, perturbation] (at most 1e6)",
+            minimum=0.0, maximum=1e6,
         ),
         "seed": Param(0, "random seed for the perturbations (same seed, same run; >= 0)", minimum=0),
     },
@@ -130,8 +130,8 @@ SCHEMA: dict[str, dict[str, Param]] = {
             1.0,
             "w: the soft solver minimizes sum S_i^2 + (w/2) sum (theta_k - phi_k)^2 over the interior "
             "knots (the paper's objective and the penalty its constraint weight c applies); end values "
-            "and rest samples stay exact",
-            positive=True,
+            "and rest samples stay exact; at most 1e12 (for exact knots use the exact solver)",
+            positive=True, maximum=1e12,
         ),
     },
 }
@@ -229,8 +229,8 @@ def merge(config: dict, overrides: dict, source: str) -> dict:
     return out
 
 
-def parse_assignment(text: str, option: str = "--set") -> tuple[str, str, str]:
-    """Split ``section.key=value`` and check the key exists."""
+def parse_assignment(text: str, option: str = "sets") -> tuple[str, str, str]:
+    """Split ``section.key=value`` and check the key exists; ``option`` names the argument in messages."""
     if "=" not in text:
         raise InputError(f"{option} {brief(text)}: expected section.key=value, e.g. network.step=0.001")
     dotted, raw = text.split("=", 1)
@@ -242,15 +242,18 @@ def parse_assignment(text: str, option: str = "--set") -> tuple[str, str, str]:
     return section, key, raw.strip()
 
 
-def apply_set(config: dict, text: str, option: str = "--set") -> dict:
-    """Apply one ``--set section.key=value`` (the value is read as YAML, then typed)."""
+def apply_set(config: dict, text: str, option: str = "sets") -> dict:
+    """Apply one ``section.key=value`` (the value is read as YAML, then typed)."""
     section, key, raw = parse_assignment(text, option)
     value = load(raw, f"{option} {section}.{key}", what="value") if raw else raw
     return merge(config, {section: {key: value}}, option)
 
 
-def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...] = ()) -> dict:
-    """Defaults, then the YAML file at ``path`` merged over them, then each ``--set``.
+def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...] = (), *,
+                sets_name: str = "sets") -> dict:
+    """Defaults, then the YAML file at ``path`` merged over them, then each ``section.key=value`` of ``sets``.
+
+    ``sets_name`` names the assignments in messages (the command line passes its ``--set``).
 
     Raises
     ------
@@ -266,7 +269,7 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
         text = read_text(path, "a config file (YAML)")
         config = merge(config, load(text, str(path)) or {}, str(path))
     for text in sets:
-        config = apply_set(config, text)
+        config = apply_set(config, text, sets_name)
     return config
 
 
