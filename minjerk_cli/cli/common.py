@@ -343,14 +343,14 @@ def read_trajectory_input(path: str):
 # ---------------------------------------------------------------------------
 # options and steps shared by the table commands (sweep, compare)
 
-ConfigOption = Annotated[Optional[Path], typer.Option("--config", "-c", metavar="FILE", help="YAML config merged over the defaults.")]
+ConfigOption = Annotated[Optional[Path], typer.Option("--config", "-c", metavar="FILE", help="YAML config merged over the defaults (configs/default.yaml).")]
 SetOption = Annotated[Optional[list[str]], typer.Option("--set", metavar="SECTION.KEY=VALUE", help="Override one config key: section.key=value (repeatable).")]
 FormatOption = Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="table (terminal), or csv | json | markdown alone on stdout.")]
-SamplePeriodOption = Annotated[Optional[float], typer.Option("--sample-period", metavar="SECONDS", help="Override h [s].")]
-DurationOption = Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s].")]
+SamplePeriodOption = Annotated[Optional[float], typer.Option("--sample-period", metavar="SECONDS", help="Override h [s] (required for CSV knot tables and ROS JointTrajectory files).")]
+DurationOption = Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s] for equally spaced knots.")]
 UrdfOption = Annotated[Optional[Path], typer.Option("--urdf", metavar="FILE", help="Take joint limits (position, velocity) from this URDF; the knot file's own limits win.")]
 JointLimitsOption = Annotated[Optional[Path], typer.Option("--joint-limits", metavar="FILE", help="Take joint limits (velocity, acceleration, jerk) from this MoveIt joint_limits.yaml; the knot file's own limits win.")]
-ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (for the tolerance and quintic solvers).")]
+ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot, replacing the file's (for the tolerance and quintic solvers).")]
 
 
 def load_table(knots: Path, sample_period: float | None, duration: float | None, tolerance: float | None):

@@ -14,9 +14,6 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich import box
-from rich.markup import escape
-from rich.table import Table
 
 from minjerk_cli.batch import Outcome, expand_inputs, plan_file, plan_many
 from minjerk_cli.cli.app import app
@@ -24,7 +21,12 @@ from minjerk_cli.cli.common import (
     EXIT_FAILED,
     EXIT_NUMERICAL,
     MESSAGE_LIMIT,
+    ConfigOption,
+    DurationOption,
     JointLimitsOption,
+    SamplePeriodOption,
+    SetOption,
+    ToleranceOption,
     UrdfOption,
     console,
     controller_warnings,
@@ -53,16 +55,16 @@ TRAJECTORY_FORMATS = ("csv", "ros")
 def plan_command(
     knots: Annotated[list[Path], typer.Argument(metavar="KNOTS...", help="Knot table(s): .yaml/.yml (see README) or .csv, or folders of them.", show_default=False)],
     solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="quintic (the continuous optimum, for robots), exact (the paper's discrete problem), network (the paper's method), trig, tolerance, soft.")] = "quintic",
-    config_file: Annotated[Optional[Path], typer.Option("--config", "-c", metavar="FILE", help="YAML config merged over configs/default.yaml.")] = None,
-    sets: Annotated[Optional[list[str]], typer.Option("--set", metavar="SECTION.KEY=VALUE", help="Override one config key: section.key=value (repeatable).")] = None,
+    config_file: ConfigOption = None,
+    sets: SetOption = None,
     out: Annotated[Optional[str], typer.Option("--out", "-o", metavar="PATH", help="Output folder (default minjerk-out/<knot file stem>/; for a batch, the parent of one folder per file); '-' writes the trajectory to stdout and everything else to stderr.")] = None,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
     derivatives: Annotated[bool, typer.Option("--derivatives", help="Add velocity, acceleration and jerk columns to the CSV.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table, no progress bar.")] = False,
-    sample_period: Annotated[Optional[float], typer.Option("--sample-period", metavar="SECONDS", help="Override h [s] (required for CSV knot tables).")] = None,
-    duration: Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s] for equally spaced knots.")] = None,
+    sample_period: SamplePeriodOption = None,
+    duration: DurationOption = None,
     units: Annotated[Optional[str], typer.Option("--units", metavar="UNITS", help="Override the unit label.")] = None,
-    tolerance: Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot (replaces the file's).")] = None,
+    tolerance: ToleranceOption = None,
     output_period: Annotated[Optional[float], typer.Option("--output-period", metavar="SECONDS", help="Write the trajectory at this period [s] (controller rate).")] = None,
     fit_duration: Annotated[bool, typer.Option("--fit-duration", help="Plan with the shortest duration on the grid that meets the knot file's limits.")] = False,
     retime: Annotated[Optional[str], typer.Option("--retime", metavar="OBJECTIVE", help="Choose the knot times first: jerk (least jerk at the same duration), time (the shortest duration within the joint limits) or time-jerk (weighted by --weight); writes knots_retimed.yaml.")] = None,
@@ -145,7 +147,11 @@ def _report_batch(outcomes: list[Outcome], solver: str, base: Path, quiet: bool)
     return EXIT_FAILED if failed else 0
 
 
-def _batch_table(outcomes: list[Outcome], solver: str, base: Path) -> Table:
+def _batch_table(outcomes: list[Outcome], solver: str, base: Path):
+    from rich import box  # rich loads when a table is drawn: `minjerk --help` stays quick
+    from rich.markup import escape
+    from rich.table import Table
+
     t = Table(title=escape(printable(f"batch: {solver} solver -> {base}")), title_justify="left", box=box.SIMPLE_HEAD)
     widest = min(48, max(len(o.file) for o in outcomes))
     for head in ("file", "outcome", "samples", "cost", "knot max", "violations"):

@@ -9,7 +9,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import yaml
 
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.limits import LIMIT_KEYS
@@ -23,6 +22,8 @@ def knots_yaml(table: Knots) -> str:
     Values and times are written with 17 significant digits, so loading the
     text back gives the same table.
     """
+    import yaml  # PyYAML's emitter loads only when a table is written
+
     doc: dict[str, Any] = {
         "name": table.name, "units": table.units, "joints": list(table.joints),
         "sample_period": table.sample_period, "times": [float(t) for t in table.times],
