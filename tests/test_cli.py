@@ -702,7 +702,7 @@ def test_sweep_csv(minjerk, exact_run, tmp_path):
     (["--set-range", "network.step=0.1:0.2"],
      r"--set-range 'network\.step=0\.1:0\.2': expected start:stop:step"),
     (["--set-range", "network.step=1:2:1", "--joint", "j9", "--solver", "exact"],
-     r"--joint 'j9': not a joint of .*puma560\.yaml; its joints are j1, j2, j3, j4, j5, j6"),
+     r"joints: 'j9' is not a joint of .*puma560\.yaml; its joints are j1, j2, j3, j4, j5, j6 \(option --joint\)"),
     (["--set-range", "network.step=1:2:1", "--format", "xml"],
      r"--format 'xml': expected one of table, csv, json, markdown"),
 ], ids=["str-key", "bool-key", "unknown-key", "short-range", "unknown-joint", "bad-format"])
