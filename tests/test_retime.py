@@ -18,6 +18,8 @@ from scipy.interpolate import make_interp_spline
 
 import minjerk_cli.core.retime as retime_module
 from minjerk_cli.core.retime import RetimeOutcome, jerk_cost_gradient, retime
+from minjerk_cli.core.retime_limits import _candidate_ratios
+from minjerk_cli.core.retime_spline import _pieces
 from minjerk_cli.core.snap import snap_to_grid
 from minjerk_cli.errors import InputError
 
@@ -154,7 +156,7 @@ def test_peak_candidates_find_the_exact_extrema(table):
     times, values = table
     d = np.diff(times)
     inv_limit = np.ones((3, values.shape[1]))
-    candidates = retime_module._candidate_ratios(retime_module._pieces(times, values), d, inv_limit)
+    candidates = _candidate_ratios(_pieces(times, values), d, inv_limit)
     spline = reference_spline(times, values)
     s = np.linspace(0.0, 1.0, 4001)
     t = (times[:-1, None] + d[:, None] * s[None, :]).ravel()

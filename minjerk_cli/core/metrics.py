@@ -98,6 +98,22 @@ def _ceil_div(a: int, b: int) -> int:
     return -(-a // b)
 
 
+def _tile_spans(r0: int, r1: int, n: int, d3_range: tuple[int, int],
+                d6_range: tuple[int, int]) -> tuple[int, int, int, int, int, int]:
+    """Where the tile of rows ``r0 .. r1-1`` (of N+1) meets each index range: :class:`_Layout`'s ``s_lo .. cnt6``.
+
+    ``d3_range`` and ``d6_range`` are the valid global indices of the third
+    and sixth differences, half-open; the offsets are relative to ``r0``.
+    """
+    s_lo = max(1, r0) - r0  # stencils S_i, i = 1 .. N-1
+    s_cnt = max(0, min(n, r1) - r0 - s_lo)
+    lo3 = max(d3_range[0], r0) - r0
+    cnt3 = max(0, min(d3_range[1], r1 if r1 < n + 1 else r1 + 3) - r0 - lo3)
+    lo6 = max(d6_range[0], r0) - r0
+    cnt6 = max(0, min(d6_range[1], r1) - r0 - lo6)
+    return s_lo, s_cnt, lo3, cnt3, lo6, cnt6
+
+
 class _Layout:
     """The work views of one tile shape, built once for every tile of that shape.
 
@@ -232,12 +248,7 @@ class _Scan:
                 w = samples[r0 - 3:r1 + 3, cs]
             else:  # the rest extension theta_{-3..-1} = theta_0, theta_{N+1..N+3} = theta_N
                 w = samples[np.clip(np.arange(r0 - 3, r1 + 3), 0, n), cs]
-            s_lo = max(1, r0) - r0  # stencils S_i, i = 1 .. N-1
-            s_cnt = max(0, min(n, r1) - r0 - s_lo)
-            lo3 = max(d3_range[0], r0) - r0
-            cnt3 = max(0, min(d3_range[1], r1 if r1 < n1 else r1 + 3) - r0 - lo3)
-            lo6 = max(d6_range[0], r0) - r0
-            cnt6 = max(0, min(d6_range[1], r1) - r0 - lo6)
+            s_lo, s_cnt, lo3, cnt3, lo6, cnt6 = _tile_spans(r0, r1, n, d3_range, d6_range)
             key = (r, kc, s_lo, s_cnt, lo3, cnt3, lo6, cnt6)
             lay = layouts.get(key)
             if lay is None:  # every interior tile has the same shape: its views are built once

@@ -93,9 +93,8 @@ def _limit_ratio(knots: Knots, times: np.ndarray, period: float) -> float:
 def snap_to_grid(times, h: float, min_samples: int = 3) -> np.ndarray:
     """Knot times moved onto the sample grid ``k h``, at least ``min_samples`` samples apart.
 
-    The grid solvers place knots on samples; this maps continuous knot
-    times (e.g. from :func:`retime`) onto such a grid.  The end times stay
-    as given and must already lie on the grid.
+    Maps continuous knot times (e.g. from :func:`retime`) onto the samples the
+    grid solvers place knots on; the end times stay as given and must lie on it.
 
     Parameters
     ----------
@@ -162,9 +161,7 @@ def snap_to_grid(times, h: float, min_samples: int = 3) -> np.ndarray:
                          f"but [{times[0]:g}, {times[-1]:g}] s holds {int(ends[1] - ends[0])} at h = {h:g} s")
     k = np.rint(u)
     k[[0, -1]] = ends
-    if np.all(np.diff(k) >= m):
-        pass
-    else:
+    if not np.all(np.diff(k) >= m):
         steps = m * np.arange(n + 1)
         w = _isotonic(u[1:-1] - steps[1:-1])
         w = np.clip(w, ends[0], ends[1] - m * n)
