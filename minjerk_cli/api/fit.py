@@ -14,6 +14,7 @@ from functools import reduce
 
 import numpy as np
 
+from minjerk_cli.core.retime_limits import MAX_STRETCH
 from minjerk_cli.errors import InputError
 from minjerk_cli.model.grid import seconds
 from minjerk_cli.model.knots import Knots
@@ -79,6 +80,9 @@ def fit_duration(knots: Knots, make_plan: Callable[[Knots], object]) -> FitResul
                             f"the plan reaches {v.peak:g} beyond {v.limit:g} at t = {v.time:g} s; "
                             "a position limit cannot be met by changing the duration")
     ratio = _scale_needed(bad0) if bad0 else _margin(plan0, knots)
+    if ratio > 0 and not 1.0 / MAX_STRETCH <= ratio <= MAX_STRETCH:
+        raise InputError.at(knots.source, "limits", f"keeping them would take {ratio:.3g} times the knots' duration; "
+                            "check the limits and their units against the knot values", keyword="fit_duration")
     estimate = knots.duration * ratio if ratio > 0 else knots.duration
     k = max(1, int(math.ceil(estimate / fitter.step - 1e-9)))
     while fitter.attempt(k)[1]:

@@ -12,7 +12,7 @@ from minjerk_cli.core.quadrature import continuous_cost
 from minjerk_cli.core.retime import check_objective
 from minjerk_cli.core.retime import retime as optimize
 from minjerk_cli.core.snap import snap_feasible, snap_to_grid
-from minjerk_cli.errors import InputError
+from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.trajectory import RetimeInfo
 from minjerk_cli.model.validate import number
@@ -80,7 +80,12 @@ def retime_with_info(knots: Knots, objective: str, weight: float | None, check_p
                             "limits (in the knot file, a URDF or a joint_limits.yaml)", keyword="retime")
     limits = {} if lim is None else {"velocity": lim.velocity, "acceleration": lim.acceleration, "jerk": lim.jerk}
     # the limits are met on the controller's grid, and on the output grid when there is one
-    outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=h, **limits)
+    try:
+        outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=h, **limits)
+    except (InputError, NumericalError) as exc:
+        if str(exc).startswith(knots.source):
+            raise
+        raise type(exc)(f"{knots.source}: {exc}", keyword=exc.keyword or "retime") from None
     if objective == "jerk":
         times = snap_to_grid(outcome.times, h)
     else:

@@ -19,7 +19,7 @@ from minjerk_cli.core.retime_spline import _pieces, _spline, _times_from
 from minjerk_cli.errors import InputError, NumericalError
 
 # the private names are the interface of this module to the other retime modules
-__all__ = ["_LimitModel", "_candidate_ratios", "_exact_ratio", "_fit_uniform", "_grid_ratio"]
+__all__ = ["MAX_STRETCH", "_LimitModel", "_candidate_ratios", "_exact_ratio", "_fit_uniform", "_grid_ratio"]
 
 # Derivative orders the limits apply to: velocity, acceleration, jerk.
 _ORDERS = (1, 2, 3)
@@ -183,6 +183,11 @@ def _grid_ratio(durations, t0, values, inv_limit, period) -> float:
     return float(np.max((peaks * inv_limit) ** (1.0 / order)))
 
 
+#: Largest factor a uniform stretch may change the duration by: beyond it the limits are not of the
+#: motion's scale (a unit mistake), and the spline's collocation matrix would be singular anyway.
+MAX_STRETCH = 1e6
+
+
 def _fit_uniform(durations, ratio_of, *, grow_only: bool = False, fallback=None) -> np.ndarray:
     """Durations scaled by one factor so the worst ratio is <= 1 (and as close to it as the check allows).
 
@@ -193,10 +198,16 @@ def _fit_uniform(durations, ratio_of, *, grow_only: bool = False, fallback=None)
     """
     best = None
     d = np.array(durations, dtype=float)
+    total = float(np.sum(d))
     for _ in range(12):
+        stretch = float(np.sum(d)) / total
+        if not 1.0 / MAX_STRETCH <= stretch <= MAX_STRETCH:
+            raise InputError(f"limits: keeping them would take {stretch:.3g} times the knots' duration; check the "
+                             "limits and their units against the knot values", keyword="limits")
         rho = ratio_of(d)
         if not np.isfinite(rho) or rho <= 0.0:
-            raise NumericalError(f"limit check: worst normalized peak is {rho!r} for durations {d.tolist()}")
+            raise NumericalError(f"limit check: the worst peak over its limit is {rho!r} at a duration of "
+                                 f"{np.sum(d):.6g} s; the values or limits are beyond double precision")
         if rho <= 1.0:
             if grow_only:
                 return d

@@ -200,10 +200,13 @@ def test_a_csv_cell_larger_than_the_csv_module_takes(tmp_path):
         one_line(invoke(command), 2, r"t\.csv: line 3: malformed CSV: field larger than field limit")
 
 
-def test_fitting_a_duration_to_limits_no_grid_duration_meets(tmp_path):
-    path = knot_file(tmp_path, limits="{j1: {velocity: 1e-300}}")
-    one_line(invoke(["plan", path, "--fit-duration", "--out", tmp_path / "o", "-q"]), 2,
-             r"k\.yaml: fit_duration: no duration found after 60 plans")
+@pytest.mark.parametrize("limit", ["1e-300", "1e300"])
+@pytest.mark.parametrize("timing", [["--fit-duration"], ["--retime", "time"]], ids=["fit", "retime"])
+def test_limits_not_of_the_motions_scale(tmp_path, limit, timing):
+    path = knot_file(tmp_path, limits=f"{{j1: {{velocity: {limit}}}, j2: {{jerk: {limit}}}}}")
+    one_line(invoke(["plan", path, *timing, "--out", tmp_path / "o", "-q"]), 2,
+             r"k\.yaml: limits: keeping them would take [\d.e+-]+ times the knots' duration; check the limits")
+    assert not (tmp_path / "o").exists()
 
 
 def test_every_error_is_short_whatever_it_quotes():
