@@ -24,6 +24,10 @@ from hypothesis import strategies as st
 from minjerk_cli.cli.common import exit_status
 from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError, NumericalError, OutputError
 from minjerk_cli.output import files
+from minjerk_cli.output import folder as folder_module
+from minjerk_cli.output import lock as lock_module
+from minjerk_cli.output import manifest as manifest_module
+from minjerk_cli.output import targets as targets_module
 from minjerk_cli.output.files import atomic_open, to_json, write_json, write_text
 from minjerk_cli.output.folder import (
     MANIFEST_NAME,
@@ -142,6 +146,20 @@ def child(tmp_path):
 
 PREVIOUS = {"trajectory.csv": "t,q1\n0,0\n", "joint_1.png": "png-1\n", "energy.png": "energy\n",
             "report.json": '{"run": 0}\n'}
+
+
+# ---------------------------------------------------------------------------
+# module layout
+
+
+def test_folder_still_offers_the_names_other_modules_import():
+    """The folder's helpers live in their own modules; callers keep importing them from ``output.folder``."""
+    assert all(hasattr(folder_module, name) for name in folder_module.__all__)
+    for name in ("safe_folder_name", "child_folder", "check_target", "publish_single", "MAX_NAME_BYTES"):
+        assert getattr(folder_module, name) is getattr(targets_module, name), name
+    assert folder_module.MANIFEST_NAME is manifest_module.MANIFEST_NAME == ".minjerk-manifest.json"
+    for module in (folder_module, lock_module, manifest_module, targets_module):
+        assert sorted(module.__all__) == module.__all__, module.__name__
 
 
 # ---------------------------------------------------------------------------

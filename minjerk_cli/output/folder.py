@@ -6,38 +6,39 @@ A plan writes several files (trajectory, report, plots) into one folder.  An
 * the files are written into a private staging folder next to the target,
   so a failed, interrupted or killed run never mixes its files with the
   previous set;
-* an exclusive lock keeps two runs from writing the same folder at once;
+* an exclusive lock (:mod:`minjerk_cli.output.lock`) keeps two runs from
+  writing the same folder at once;
 * publishing moves the staged files in with ``report.json`` last, so its
   presence marks a complete set, and removes only files an earlier run
-  recorded (in ``.minjerk-manifest.json``) writing; anything else a user put
-  there stays.
+  recorded (in ``.minjerk-manifest.json``, :mod:`minjerk_cli.output.manifest`)
+  writing; anything else a user put there stays.
 
-:func:`safe_folder_name` and :func:`child_folder` turn knot-file stems into
-folder names that cannot leave their base folder, and :func:`publish_single`
-gives a one-file command the same all-or-nothing write.
+The folder names and target checks (:func:`safe_folder_name`,
+:func:`child_folder`, :func:`check_target`) and the one-file
+:func:`publish_single` live in :mod:`minjerk_cli.output.targets`; they are
+importable from here too, as is :data:`MANIFEST_NAME`.
 """
 
 from __future__ import annotations
 
-import errno as _errno
-import json
 import os
 import re
 import shutil
 import tempfile
-import time
-import unicodedata
-import zlib
-from collections.abc import Callable
 from pathlib import Path
 
-from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError, OutputError
-from minjerk_cli.output.files import atomic_open, atomic_write
-
-try:
-    import fcntl
-except ImportError:  # not POSIX: folders are written unlocked
-    fcntl = None
+from minjerk_cli.errors import MinjerkError, OutputError
+from minjerk_cli.output.lock import acquire_lock, pid_alive, release_lock
+from minjerk_cli.output.manifest import MANIFEST_NAME, read_manifest, write_manifest
+from minjerk_cli.output.targets import (
+    MAX_NAME_BYTES,
+    _is_component,
+    _split,
+    check_target,
+    child_folder,
+    publish_single,
+    safe_folder_name,
+)
 
 __all__ = [
     "MANIFEST_NAME",
@@ -50,188 +51,13 @@ __all__ = [
     "safe_folder_name",
 ]
 
-#: The file in each output folder listing the files the last run wrote.
-MANIFEST_NAME = ".minjerk-manifest.json"
-
-#: Longest name :func:`safe_folder_name` returns, in UTF-8 bytes; the lock and
-#: staging names add about 40 bytes and must stay under the usual 255.
-MAX_NAME_BYTES = 96
-
-_FALLBACK_NAME = "knots"
-_KEEP_PUNCTUATION = frozenset("-_.+=,@~")
-_WINDOWS_RESERVED = frozenset({"CON", "PRN", "AUX", "NUL", *(f"COM{i}" for i in range(10)),
-                               *(f"LPT{i}" for i in range(10))})
 # tempfile's random part: 8 characters of [a-z0-9_]
 _TMP_FILE = re.compile(r"^\.(?P<file>.+)\.[a-z0-9_]{8}\.tmp$")
-_MANIFEST_FORMAT = 1
-# errors of a filesystem without flock: write unlocked rather than not at all
-_NO_LOCKING = {_errno.ENOLCK, _errno.EOPNOTSUPP, _errno.ENOTSUP, _errno.EINVAL, _errno.ENOSYS}
-_POLL = 0.05
-
-
-# ---------------------------------------------------------------------------
-# names
-
-
-def safe_folder_name(stem: str) -> str:
-    """A folder name made from a file stem: always one safe path component.
-
-    Letters and digits of any script and ``- _ . + = , @ ~`` are kept;
-    every other character (separators, spaces, control and format
-    characters, undecodable bytes) becomes ``_``.  Leading and trailing dots
-    are dropped, so the name is never hidden, ``.`` or ``..``; a name with
-    nothing meaningful left becomes ``knots``.  A name longer than
-    :data:`MAX_NAME_BYTES` UTF-8 bytes is cut and ends in a hash of the whole
-    stem.  Windows device names (``con``, ``nul``, ...) get a ``_`` prefix.
-
-    Distinct stems may give the same name (``a b`` and ``a_b``; ``.x`` and
-    ``x``): callers that make several folders must de-duplicate.
-
-    Parameters
-    ----------
-    stem : str
-        A file stem, e.g. ``Path(knots).stem``.
-
-    Returns
-    -------
-    str
-        A non-empty name without separators, control characters or a
-        leading dot; the function is idempotent.
-
-    Examples
-    --------
-    >>> safe_folder_name("puma560")
-    'puma560'
-    >>> safe_folder_name("my robot/arm")
-    'my_robot_arm'
-    >>> safe_folder_name(".."), safe_folder_name(".hidden"), safe_folder_name("\\x1b[31mred")
-    ('knots', 'hidden', '__31mred')
-    >>> len(safe_folder_name("x" * 1000).encode())
-    96
-    """
-    text = unicodedata.normalize("NFC", str(stem))
-    name = "".join(c if c.isalnum() or c in _KEEP_PUNCTUATION else "_" for c in text)
-    name = name.strip(".")
-    if not name.strip("._-"):
-        return _FALLBACK_NAME
-    if name.split(".")[0].upper() in _WINDOWS_RESERVED:
-        name = "_" + name
-    raw = name.encode("utf-8")
-    if len(raw) > MAX_NAME_BYTES:
-        tag = f"-{zlib.crc32(text.encode('utf-8', 'surrogatepass')):08x}"
-        head = raw[: MAX_NAME_BYTES - len(tag)].decode("utf-8", "ignore").rstrip(".")
-        name = head + tag
-    return name
-
-
-def _is_component(name: str) -> bool:
-    return (isinstance(name, str) and name not in ("", ".", "..") and "/" not in name and "\\" not in name
-            and "\0" not in name and (os.altsep is None or os.altsep not in name))
-
-
-def child_folder(base: Path, name: str) -> Path:
-    """``base / name``, refused if ``name`` is not one component or leads outside ``base``.
-
-    Parameters
-    ----------
-    base : Path
-        The folder the child must stay in.
-    name : str
-        One path component, e.g. from :func:`safe_folder_name`.
-
-    Returns
-    -------
-    Path
-        ``base / name`` as given (not resolved).
-
-    Raises
-    ------
-    InputError
-        ``name`` is empty, ``.``, ``..``, holds a separator or NUL, or is an
-        existing symlink that resolves outside ``base`` (exit status 2).
-
-    Examples
-    --------
-    >>> from pathlib import Path
-    >>> child_folder(Path("minjerk-out"), "puma")
-    PosixPath('minjerk-out/puma')
-    >>> child_folder(Path("minjerk-out"), "..")
-    Traceback (most recent call last):
-    ...
-    minjerk_cli.errors.InputError: minjerk-out: '..' is not a folder name inside it
-    """
-    base = Path(base)
-    refusal = InputError(f"{base}: {name!r} is not a folder name inside it")
-    if not _is_component(name):
-        raise refusal
-    child = base / name
-    inside = Path(os.path.realpath(base))
-    if Path(os.path.realpath(child)).parent != inside:
-        raise refusal
-    return child
 
 
 def _check_file_name(name: str) -> None:
     if not _is_component(name) or name.startswith("."):
         raise ValueError(f"{name!r}: an output file name is one component without a leading dot")
-
-
-# ---------------------------------------------------------------------------
-# target checks
-
-
-def check_target(path: Path) -> None:
-    """Refuse an output folder that cannot be one, before any work.
-
-    Parameters
-    ----------
-    path : Path
-        The output folder; it may be missing or empty.
-
-    Raises
-    ------
-    InputError
-        ``path``, or the nearest existing folder above it, exists and is not a
-        folder, or ``path`` names no folder (``/``) (exit status 2).
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     check_target(Path(d) / "new" / "folder")  # missing is fine
-    ...     _ = (Path(d) / "f").write_text("x")
-    ...     try:
-    ...         check_target(Path(d) / "f")
-    ...     except InputError as exc:
-    ...         print(str(exc).endswith("f: exists and is not a folder"))
-    True
-    """
-    path = Path(path)
-    if not _split(path)[1]:
-        raise InputError(f"{path}: cannot be an output folder")
-    for p in (path, *path.parents):
-        if os.path.lexists(p):
-            if not p.is_dir():
-                where = "exists and is not a folder" if p == path else f"{p} exists and is not a folder"
-                raise InputError(f"{path}: {where}")
-            return
-
-
-def _split(target: Path) -> tuple[Path, str]:
-    """(parent, name) of ``target``, through the absolute path when the name is ``.`` or ``..``."""
-    p = target if target.name not in ("", ".", "..") else Path(os.path.abspath(target))
-    return p.parent, p.name
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError, ValueError):
-        return True  # someone else's process, or a name we should not touch
-    return True
 
 
 # ---------------------------------------------------------------------------
@@ -399,10 +225,10 @@ class OutputFolder:
                            and _is_component(e.name) and not e.name.startswith("."))
             current = self.target
             self.target.mkdir(exist_ok=True)
-            previous = self._previous_manifest()
+            previous = read_manifest(self.target)
             gone = sorted(set(previous) - set(names))
             if previous or names:
-                self._write_manifest(sorted(set(previous) | set(names)))
+                write_manifest(self.target, sorted(set(previous) | set(names)))
             marker = self.target / self.marker
             if (self.marker in names or self.marker in previous) and os.path.lexists(marker):
                 current = marker
@@ -415,7 +241,7 @@ class OutputFolder:
                 current = self.target / n
                 if os.path.lexists(current) and not current.is_dir():
                     os.unlink(current)
-            self._write_manifest(names)
+            write_manifest(self.target, names)
             if self.marker in names:
                 current = marker
                 os.replace(staging / self.marker, marker)
@@ -440,59 +266,12 @@ class OutputFolder:
 
     def _lock(self) -> None:
         self._lock_path = self._home / f".{self._name}.lock"
-        deadline = time.monotonic() + self.lock_timeout
-        while True:
-            try:
-                fd = os.open(self._lock_path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
-            except OSError as exc:
-                raise OutputError.from_os(self.target, exc, "cannot lock") from exc
-            try:
-                if fcntl is None or not self._wait_flock(fd, deadline):
-                    self._lock_fd, self._locked = fd, False
-                    return
-                # the holder before us deletes the file as it finishes: make sure we locked the current one
-                try:
-                    same = os.path.samestat(os.fstat(fd), os.stat(self._lock_path))
-                except FileNotFoundError:
-                    same = False
-                if same:
-                    self._lock_fd, self._locked = fd, True
-                    return
-                os.close(fd)
-            except BaseException:
-                os.close(fd)
-                raise
-
-    def _wait_flock(self, fd: int, deadline: float) -> bool:
-        """Lock ``fd`` before ``deadline``; False when the filesystem cannot lock."""
-        if self.lock_timeout == float("inf"):
-            flags = fcntl.LOCK_EX
-        else:
-            flags = fcntl.LOCK_EX | fcntl.LOCK_NB
-        while True:
-            try:
-                fcntl.flock(fd, flags)
-                return True
-            except BlockingIOError:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise FolderBusyError(f"{self.target}: another minjerk run is writing this folder",
-                                          path=self.target) from None
-                time.sleep(min(_POLL, left))
-            except OSError as exc:
-                if exc.errno in _NO_LOCKING:
-                    return False
-                raise OutputError.from_os(self.target, exc, "cannot lock") from exc
+        self._lock_fd, self._locked = acquire_lock(self._lock_path, self.target, self.lock_timeout)
 
     def _unlock(self) -> None:
         if self._lock_fd is None:
             return
-        if self._locked:
-            try:
-                os.unlink(self._lock_path)  # while still holding it; see _lock
-            except OSError:
-                pass
-        os.close(self._lock_fd)
+        release_lock(self._lock_path, self._lock_fd, self._locked)
         self._lock_fd, self._locked = None, False
 
     def _close(self) -> None:
@@ -512,7 +291,7 @@ class OutputFolder:
                 continue
             for e in entries:
                 m = stale.match(e.name)
-                if m and e.is_dir(follow_symlinks=False) and (self._locked or not _pid_alive(int(m["pid"]))):
+                if m and e.is_dir(follow_symlinks=False) and (self._locked or not pid_alive(int(m["pid"]))):
                     shutil.rmtree(e.path, ignore_errors=True)
         try:
             entries = list(os.scandir(self.target))
@@ -524,24 +303,6 @@ class OutputFolder:
                     os.unlink(e.path)
                 except OSError:
                     pass
-
-    def _previous_manifest(self) -> list[str]:
-        """File names the last run recorded; anything unreadable counts as none."""
-        try:
-            with open(self.target / MANIFEST_NAME, encoding="utf-8") as fh:
-                data = json.load(fh)
-            files = data["files"]
-        except (OSError, ValueError, KeyError, TypeError):
-            return []
-        if not isinstance(files, list):
-            return []
-        # a hand-edited manifest must not reach outside the folder or the marker rules
-        return [n for n in files if isinstance(n, str) and _is_component(n) and not n.startswith(".")]
-
-    def _write_manifest(self, names: list[str]) -> None:
-        with atomic_open(self.target / MANIFEST_NAME) as fh:
-            json.dump({"tool": "minjerk", "format": _MANIFEST_FORMAT, "files": names}, fh, indent=2)
-            fh.write("\n")
 
     def _aliases(self) -> list[tuple[str, str]]:
         # kept after the staging folder is gone: errors are renamed on the way out
@@ -570,58 +331,3 @@ class OutputFolder:
             exc.args = (text, *exc.args[1:])
         if isinstance(exc, OutputError) and exc.path is not None:
             exc.path = self._shown(exc.path) or exc.path
-
-
-
-# ---------------------------------------------------------------------------
-# one file
-
-
-def publish_single(path: Path, write: Callable[[Path], None], *, same_as: Path | None = None) -> Path:
-    """Write one output file all-or-nothing: ``write`` fills a temporary, which then replaces ``path``.
-
-    Parameters
-    ----------
-    path : Path
-        The output file (``--out``); its folder is created if missing.
-    write : callable
-        ``write(tmp)`` writes the complete file at ``tmp`` (same folder,
-        already created with the mode a plain ``open`` would give).
-    same_as : Path, optional
-        An input the output must not overwrite.
-
-    Returns
-    -------
-    Path
-        ``path``.
-
-    Raises
-    ------
-    InputError
-        ``path`` is a folder, or the same file as ``same_as``
-        (``X.csv: --out would overwrite the input``), exit status 2.
-    OutputError
-        An operating-system failure while writing (exit status 3); no
-        temporary file is left and an existing ``path`` is unchanged.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     out = publish_single(Path(d) / "a.csv", lambda tmp: tmp.write_text("t\\n0\\n"))
-    ...     out.read_text(), sorted(p.name for p in Path(d).iterdir())
-    ('t\\n0\\n', ['a.csv'])
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise InputError(f"{path}: is a folder; the output must be a file name", keyword="out")
-    if same_as is not None and path.exists() and Path(same_as).exists() and os.path.samefile(path, same_as):
-        raise InputError(f"{path}: the output would overwrite the input", keyword="out")
-    check_target(path.parent)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError.from_os(path, exc) from exc
-    atomic_write(path, write)
-    return path

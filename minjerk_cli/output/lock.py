@@ -1,0 +1,163 @@
+"""The lock that keeps two runs from writing one output folder at once.
+
+An :class:`~minjerk_cli.output.folder.OutputFolder` takes an exclusive
+``flock`` on a lock file beside its target and deletes that file, while still
+holding the lock, when it is done.  Where ``flock`` is not supported the
+folder is written unlocked rather than not at all, and :func:`pid_alive`
+tells a killed run's leftovers from those of a run still writing.
+"""
+
+from __future__ import annotations
+
+import errno as _errno
+import os
+import time
+from pathlib import Path
+
+from minjerk_cli.errors import FolderBusyError, OutputError
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: folders are written unlocked
+    fcntl = None
+
+__all__ = [
+    "acquire_lock",
+    "pid_alive",
+    "release_lock",
+]
+
+# errors of a filesystem without flock: write unlocked rather than not at all
+_NO_LOCKING = {_errno.ENOLCK, _errno.EOPNOTSUPP, _errno.ENOTSUP, _errno.EINVAL, _errno.ENOSYS}
+_POLL = 0.05
+
+
+def acquire_lock(path: Path, target: Path, timeout: float) -> tuple[int, bool]:
+    """Open the lock file ``path`` and lock it exclusively.
+
+    Parameters
+    ----------
+    path : Path
+        The lock file; created if missing.
+    target : Path
+        The output folder it guards, named in errors.
+    timeout : float
+        Seconds to wait for another run holding the lock; ``0`` does not
+        wait, ``math.inf`` waits for ever.
+
+    Returns
+    -------
+    tuple of (int, bool)
+        The open descriptor, and whether it is locked (False where the
+        filesystem cannot lock).
+
+    Raises
+    ------
+    FolderBusyError
+        Another run holds the lock past ``timeout`` (exit status 2).
+    OutputError
+        The lock file cannot be opened or locked (exit status 3).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     lock = Path(d) / ".puma.lock"
+    ...     fd, locked = acquire_lock(lock, Path(d) / "puma", 0.0)
+    ...     release_lock(lock, fd, locked)
+    ...     sorted(p.name for p in Path(d).iterdir())
+    []
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except OSError as exc:
+            raise OutputError.from_os(target, exc, "cannot lock") from exc
+        try:
+            if fcntl is None or not _wait_flock(fd, deadline, timeout, target):
+                return fd, False
+            # the holder before us deletes the file as it finishes: make sure we locked the current one
+            try:
+                same = os.path.samestat(os.fstat(fd), os.stat(path))
+            except FileNotFoundError:
+                same = False
+            if same:
+                return fd, True
+            os.close(fd)
+        except BaseException:
+            os.close(fd)
+            raise
+
+
+def _wait_flock(fd: int, deadline: float, timeout: float, target: Path) -> bool:
+    """Lock ``fd`` before ``deadline``; False when the filesystem cannot lock."""
+    if timeout == float("inf"):
+        flags = fcntl.LOCK_EX
+    else:
+        flags = fcntl.LOCK_EX | fcntl.LOCK_NB
+    while True:
+        try:
+            fcntl.flock(fd, flags)
+            return True
+        except BlockingIOError:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise FolderBusyError(f"{target}: another minjerk run is writing this folder",
+                                      path=target) from None
+            time.sleep(min(_POLL, left))
+        except OSError as exc:
+            if exc.errno in _NO_LOCKING:
+                return False
+            raise OutputError.from_os(target, exc, "cannot lock") from exc
+
+
+def release_lock(path: Path, fd: int, locked: bool) -> None:
+    """Close a descriptor :func:`acquire_lock` gave, deleting the lock file first if it was locked.
+
+    Parameters
+    ----------
+    path : Path
+        The lock file.
+    fd : int
+        Its descriptor.
+    locked : bool
+        Whether ``fd`` holds the lock; an unlocked file stays, since another
+        run may be using it.
+    """
+    if locked:
+        try:
+            os.unlink(path)  # while still holding it; see acquire_lock
+        except OSError:
+            pass
+    os.close(fd)
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` may still be running on this host.
+
+    Parameters
+    ----------
+    pid : int
+        A process id, e.g. from a staging folder's name.
+
+    Returns
+    -------
+    bool
+        False only when no such process exists; a process of another user,
+        or a number no process can have, counts as alive.
+
+    Examples
+    --------
+    >>> import os
+    >>> pid_alive(os.getpid())
+    True
+    """
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True  # someone else's process, or a name we should not touch
+    return True
