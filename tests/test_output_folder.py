@@ -32,6 +32,8 @@ from minjerk_cli.output.files import atomic_open, to_json, write_json, write_tex
 from minjerk_cli.output.folder import (
     MANIFEST_NAME,
     MAX_NAME_BYTES,
+    STAGING_MARK,
+    STAGING_SIGNATURE,
     OutputFolder,
     check_target,
     child_folder,
@@ -485,7 +487,7 @@ def test_publish_replaces_removes_recorded_and_keeps_the_users_files(tmp_path):
 
 def test_publish_order_marker_removed_first_and_moved_last(tmp_path, monkeypatch):
     target = tmp_path / "puma"
-    write_set(target, {"a.csv": "1", "b.png": "1", "report.json": "1"})
+    write_set(target, {"a.png": "1", "b.png": "1", "report.json": "1"})
     events, seen = [], {}
     real_replace, real_unlink = os.replace, os.unlink
 
@@ -503,12 +505,12 @@ def test_publish_order_marker_removed_first_and_moved_last(tmp_path, monkeypatch
 
     monkeypatch.setattr(os, "replace", replace)
     monkeypatch.setattr(os, "unlink", unlink)
-    write_set(target, {"report.json": "2", "a.csv": "2", "c.png": "2"})
-    assert events == [("replace", MANIFEST_NAME), ("unlink", "report.json"), ("replace", "a.csv"),
+    write_set(target, {"report.json": "2", "a.png": "2", "c.png": "2"})
+    assert events == [("replace", MANIFEST_NAME), ("unlink", "report.json"), ("replace", "a.png"),
                       ("replace", "c.png"), ("unlink", "b.png"), ("replace", MANIFEST_NAME),
                       ("replace", "report.json")]
-    assert seen["manifest"] == ["a.csv", "b.png", "c.png", "report.json"]  # intent: old and new
-    assert manifest(target) == ["a.csv", "c.png", "report.json"]
+    assert seen["manifest"] == ["a.png", "b.png", "c.png", "report.json"]  # intent: old and new
+    assert manifest(target) == ["a.png", "c.png", "report.json"]
 
 
 def test_explicit_publish(tmp_path):
@@ -526,13 +528,16 @@ def test_tampered_manifest_cannot_delete_outside(tmp_path):
     write_set(target, {"report.json": "{}"})
     (tmp_path / "victim.txt").write_text("keep")
     (target / ".hidden").write_text("keep")
-    (target / MANIFEST_NAME).write_text(json.dumps({"files": ["../victim.txt", str(tmp_path / "victim.txt"),
-                                                              ".hidden", "report.json"]}))
+    (target / "notes.txt").write_text("keep")
+    (target / MANIFEST_NAME).write_text(json.dumps({"tool": "minjerk", "format": 1, "files": [
+        "../victim.txt", str(tmp_path / "victim.txt"), ".hidden", "notes.txt", "report.json"]}))
     write_set(target, {"report.json": "{}"})
     assert (tmp_path / "victim.txt").read_text() == "keep" and (target / ".hidden").read_text() == "keep"
+    assert (target / "notes.txt").read_text() == "keep"  # a name minjerk never writes
     (target / MANIFEST_NAME).write_text("not json")
-    write_set(target, {"trajectory.csv": "x"})
-    assert (target / "report.json").exists()  # unreadable manifest: nothing deleted
+    with pytest.raises(InputError, match=r"report\.json: exists and was not written by minjerk"):
+        write_set(target, {"trajectory.csv": "x", "report.json": "{}"})
+    assert (target / "report.json").exists() and not (target / "trajectory.csv").exists()  # nothing deleted
 
 
 @pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()])
@@ -555,7 +560,11 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     write_set(target, PREVIOUS)
     stale = tmp_path / ".puma.staging-999999999-abc_1234"
     stale.mkdir()
+    (stale / STAGING_MARK).write_bytes(STAGING_SIGNATURE)  # as every staging folder starts
     (stale / "trajectory.csv").write_text("old staged")
+    unmarked = tmp_path / ".puma.staging-999999998-user_dir"  # named like one, not made by minjerk
+    unmarked.mkdir()
+    (unmarked / "thesis.tex").write_text("mine")
     (tmp_path / ".puma.lock").write_text("")
     (target / ".trajectory.csv.k3j_x9z0.tmp").write_text("half")
     (target / ".notes").write_text("mine")
@@ -564,6 +573,7 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     write_set(target, PREVIOUS)
     assert not stale.exists() and not (target / ".trajectory.csv.k3j_x9z0.tmp").exists()
     assert (target / ".notes").exists() and other.exists()
+    assert (unmarked / "thesis.tex").read_text() == "mine"
     assert not (tmp_path / ".puma.lock").exists()
 
 
@@ -654,8 +664,9 @@ def test_publish_single_writes_and_refuses_the_input(tmp_path):
         publish_single(src, lambda p: p.write_text("x"), same_as=src)
     assert str(info.value) == f"{src}: the output would overwrite the input" and exit_status(type(info.value)) == 2
     (tmp_path / "alias.csv").symlink_to(src)
-    with pytest.raises(InputError, match="would overwrite the input"):
+    with pytest.raises(InputError, match="alias.csv: is a symbolic link; give the file it points to"):
         publish_single(tmp_path / "alias.csv", lambda p: p.write_text("x"), same_as=src)
+    assert (tmp_path / "alias.csv").is_symlink() and src.read_text() == "input"
     out = publish_single(tmp_path / "sub" / "X.csv", lambda p: write_text(p, "t\n"), same_as=src)
     assert out.read_text() == "t\n" and src.read_text() == "input"
     with pytest.raises(InputError, match="is a folder"):

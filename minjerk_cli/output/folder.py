@@ -24,12 +24,13 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 
-from minjerk_cli.errors import MinjerkError, OutputError
+from minjerk_cli.errors import InputError, MinjerkError, OutputError
 from minjerk_cli.output.lock import acquire_lock, pid_alive, release_lock
-from minjerk_cli.output.manifest import MANIFEST_NAME, read_manifest, write_manifest
+from minjerk_cli.output.manifest import MANIFEST_NAME, is_output_name, read_manifest, write_manifest
 from minjerk_cli.output.targets import (
     MAX_NAME_BYTES,
     _is_component,
@@ -45,6 +46,8 @@ __all__ = [
     "MAX_NAME_BYTES",
     "OutputError",
     "OutputFolder",
+    "STAGING_MARK",
+    "STAGING_SIGNATURE",
     "check_target",
     "child_folder",
     "publish_single",
@@ -188,6 +191,8 @@ class OutputFolder:
             self._remove_leftovers()
             try:
                 made = tempfile.mkdtemp(prefix=f".{self._name}.staging-{os.getpid()}-", dir=self._home)
+                # the mark that lets a later run tell a killed run's staging from a folder of the user's
+                (Path(made) / STAGING_MARK).write_bytes(STAGING_SIGNATURE)
             except OSError as exc:
                 raise OutputError.from_os(self.target, exc, "cannot create a staging folder") from exc
             self._staging = self._staging_name = self._home / os.path.basename(made)
@@ -226,6 +231,7 @@ class OutputFolder:
             current = self.target
             self.target.mkdir(exist_ok=True)
             previous = read_manifest(self.target)
+            _refuse_foreign(self.target, names, previous)
             gone = sorted(set(previous) - set(names))
             if previous or names:
                 write_manifest(self.target, sorted(set(previous) | set(names)))
@@ -239,7 +245,7 @@ class OutputFolder:
                     os.replace(staging / n, current)
             for n in gone:
                 current = self.target / n
-                if os.path.lexists(current) and not current.is_dir():
+                if _is_regular(current):  # a link, a pipe or a folder in its place is not what was recorded
                     os.unlink(current)
             write_manifest(self.target, names)
             if self.marker in names:
@@ -283,6 +289,7 @@ class OutputFolder:
             self._unlock()
 
     def _remove_leftovers(self) -> None:
+        """Delete what killed runs left: marked staging folders, temporaries of minjerk's own files."""
         stale = re.compile(rf"^\.{re.escape(self._name)}\.staging-(?P<pid>\d+)-[a-z0-9_]+$")
         for home in {self._parent, self.target}:
             try:
@@ -291,14 +298,17 @@ class OutputFolder:
                 continue
             for e in entries:
                 m = stale.match(e.name)
-                if m and e.is_dir(follow_symlinks=False) and (self._locked or not pid_alive(int(m["pid"]))):
+                if m and e.is_dir(follow_symlinks=False) and _is_staging(e.path) \
+                        and (self._locked or not pid_alive(int(m["pid"]))):
                     shutil.rmtree(e.path, ignore_errors=True)
         try:
             entries = list(os.scandir(self.target))
         except OSError:
             return
         for e in entries:
-            if _TMP_FILE.match(e.name) and e.is_file(follow_symlinks=False):
+            m = _TMP_FILE.match(e.name)
+            # only a temporary of a file minjerk writes: a user's ".thesis.docx.abcdefgh.tmp" stays
+            if m and (is_output_name(m["file"]) or m["file"] == MANIFEST_NAME) and e.is_file(follow_symlinks=False):
                 try:
                     os.unlink(e.path)
                 except OSError:
@@ -331,3 +341,36 @@ class OutputFolder:
             exc.args = (text, *exc.args[1:])
         if isinstance(exc, OutputError) and exc.path is not None:
             exc.path = self._shown(exc.path) or exc.path
+
+
+#: The file every staging folder holds from its creation, and what it says.
+STAGING_MARK = ".minjerk-staging"
+STAGING_SIGNATURE = b"minjerk staging folder\n"
+
+
+def _is_staging(path: str) -> bool:
+    """Whether ``path`` is a staging folder minjerk made (it holds the regular mark file minjerk wrote)."""
+    mark = os.path.join(path, STAGING_MARK)
+    try:
+        if not stat.S_ISREG(os.lstat(mark).st_mode):
+            return False
+        with open(mark, "rb") as fh:
+            return fh.read(len(STAGING_SIGNATURE) + 1) == STAGING_SIGNATURE
+    except OSError:
+        return False
+
+
+def _is_regular(path: Path) -> bool:
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
+
+
+def _refuse_foreign(target: Path, names: list[str], previous: list[str]) -> None:
+    """Refuse to replace a file in ``target`` that no earlier run of minjerk recorded there."""
+    recorded = set(previous)
+    foreign = [n for n in names if n not in recorded and os.path.lexists(target / n)]
+    if foreign:
+        raise InputError(f"{target / foreign[0]}: exists and was not written by minjerk; move it, or choose "
+                         "another output folder", keyword="out")

@@ -2,15 +2,19 @@
 
 An :class:`~minjerk_cli.output.folder.OutputFolder` takes an exclusive
 ``flock`` on a lock file beside its target and deletes that file, while still
-holding the lock, when it is done.  Where ``flock`` is not supported the
+holding the lock, when it is done.  The lock file is never followed through a
+symbolic link, and only a regular file that minjerk made (it carries
+:data:`SIGNATURE`) is ever used or deleted.  Where ``flock`` is not supported the
 folder is written unlocked rather than not at all, and :func:`pid_alive`
 tells a killed run's leftovers from those of a run still writing.
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno as _errno
 import os
+import stat
 import time
 from pathlib import Path
 
@@ -22,6 +26,7 @@ except ImportError:  # not POSIX: folders are written unlocked
     fcntl = None
 
 __all__ = [
+    "SIGNATURE",
     "acquire_lock",
     "pid_alive",
     "release_lock",
@@ -30,6 +35,9 @@ __all__ = [
 # errors of a filesystem without flock: write unlocked rather than not at all
 _NO_LOCKING = {_errno.ENOLCK, _errno.EOPNOTSUPP, _errno.ENOTSUP, _errno.EINVAL, _errno.ENOSYS}
 _POLL = 0.05
+#: What a lock file holds: a file of that name without it is someone else's, and is left alone.
+SIGNATURE = b"minjerk output-folder lock\n"
+_OPEN_FLAGS = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
 
 
 def acquire_lock(path: Path, target: Path, timeout: float) -> tuple[int, bool]:
@@ -71,24 +79,55 @@ def acquire_lock(path: Path, target: Path, timeout: float) -> tuple[int, bool]:
     """
     deadline = time.monotonic() + timeout
     while True:
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
-        except OSError as exc:
-            raise OutputError.from_os(target, exc, "cannot lock") from exc
+        fd = _open_own(path, target)
         try:
             if fcntl is None or not _wait_flock(fd, deadline, timeout, target):
                 return fd, False
             # the holder before us deletes the file as it finishes: make sure we locked the current one
-            try:
-                same = os.path.samestat(os.fstat(fd), os.stat(path))
-            except FileNotFoundError:
-                same = False
-            if same:
+            if _still_at(path, fd):
                 return fd, True
             os.close(fd)
         except BaseException:
             os.close(fd)
             raise
+
+
+def _open_own(path: Path, target: Path) -> int:
+    """The lock file, opened without following a link: created with the signature, or one that carries it."""
+    try:
+        fd = os.open(path, _OPEN_FLAGS, 0o666)
+    except OSError as exc:
+        if exc.errno == _errno.ELOOP:
+            raise OutputError(f"{path}: is a symbolic link where minjerk keeps the lock of {target}; "
+                              "remove it", path=path) from None
+        raise OutputError.from_os(target, exc, "cannot lock") from exc
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise OutputError(f"{path}: is not a regular file, yet minjerk keeps the lock of {target} there; "
+                              "remove it", path=path)
+        head = os.pread(fd, len(SIGNATURE) + 1, 0)
+        if head == b"":
+            with contextlib.suppress(OSError):  # a full disk still takes an empty lock file, and so do we
+                os.pwrite(fd, SIGNATURE, 0)
+        elif head != SIGNATURE:
+            raise OutputError(f"{path}: exists and is not minjerk's lock file; move it, or choose another output "
+                              "folder", path=path)
+    except OSError as exc:
+        os.close(fd)
+        raise OutputError.from_os(path, exc, "cannot lock") from exc
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _still_at(path: Path, fd: int) -> bool:
+    """Whether ``path`` (not followed) is still the file ``fd`` has open."""
+    try:
+        return os.path.samestat(os.fstat(fd), os.lstat(path))
+    except FileNotFoundError:
+        return False
 
 
 def _wait_flock(fd: int, deadline: float, timeout: float, target: Path) -> bool:
@@ -126,7 +165,7 @@ def release_lock(path: Path, fd: int, locked: bool) -> None:
         Whether ``fd`` holds the lock; an unlocked file stays, since another
         run may be using it.
     """
-    if locked:
+    if locked and _still_at(path, fd):
         try:
             os.unlink(path)  # while still holding it; see acquire_lock
         except OSError:

@@ -172,6 +172,10 @@ def check_target(path: Path) -> None:
     path = Path(path)
     if not _split(path)[1]:
         raise InputError(f"{path}: cannot be an output folder")
+    if path.is_symlink():
+        # everything written and deleted would land where the link points, beside the user's own files
+        raise InputError(f"{path}: is a symbolic link; give the folder it points to, {os.path.realpath(path)}",
+                         keyword="out")
     for p in (path, *path.parents):
         if os.path.lexists(p):
             if not p.is_dir():
@@ -227,8 +231,13 @@ def publish_single(path: Path, write: Callable[[Path], None], *, same_as: Path |
     ('t\\n0\\n', ['a.csv'])
     """
     path = Path(path)
+    if path.is_symlink():
+        raise InputError(f"{path}: is a symbolic link; give the file it points to, {os.path.realpath(path)}",
+                         keyword="out")
     if path.is_dir():
         raise InputError(f"{path}: is a folder; the output must be a file name", keyword="out")
+    if os.path.lexists(path) and not path.is_file():
+        raise InputError(f"{path}: exists and is not a regular file; the output must be a file name", keyword="out")
     if same_as is not None and path.exists() and Path(same_as).exists() and os.path.samefile(path, same_as):
         raise InputError(f"{path}: the output would overwrite the input", keyword="out")
     check_target(path.parent)
