@@ -365,7 +365,8 @@ def expand_inputs(paths: list[Path]) -> list[Path]:
     files: list[Path] = []
     for p in paths:
         if p.is_dir():
-            found = sorted(q for q in p.iterdir() if q.suffix.lower() in KNOT_SUFFIXES and q.is_file())
+            # anything but a folder with a knot file's ending is a member, so a pipe fails as one, not silently
+            found = sorted(q for q in p.iterdir() if q.suffix.lower() in KNOT_SUFFIXES and not q.is_dir())
             if not found:
                 raise InputError(f"{p}: folder holds no knot files ({', '.join(KNOT_SUFFIXES)})")
             files.extend(found)

@@ -110,7 +110,13 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
             if not isinstance(doc[key], str) or not doc[key].strip():
                 raise InputError.at(source, key, f"expected the path of a file (relative to the knot file), got "
                                                  f"{brief(doc[key])}")
-            described[key] = path.parent / doc[key]
+            named = Path(doc[key])
+            if named.is_absolute() or ".." in named.parts:
+                # a knot file from elsewhere must not make minjerk read, and quote, files outside its folder
+                raise InputError.at(source, key, "must name a file in the knot file's folder or below it, got "
+                                                 f"{brief(doc[key])}; give a file elsewhere as the {key} argument",
+                                    keyword=key)
+            described[key] = path.parent / named
     return with_robot_limits(table, **described) if described else table
 
 

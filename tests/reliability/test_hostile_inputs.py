@@ -213,3 +213,23 @@ def test_every_error_is_short_whatever_it_quotes():
     err = mj.InputError("x" * 10_000)
     assert len(str(err)) <= MESSAGE_LIMIT and "…" in str(err)
     assert str(mj.InputError("a\nb\x1b[31m")) == "a\\nb\\x1b[31m"
+
+
+@pytest.mark.parametrize("named", ["/etc/passwd", "../outside.urdf"])
+def test_a_knot_file_cannot_name_files_outside_its_folder(tmp_path, named):
+    (tmp_path / "outside.urdf").write_text("<robot/>")
+    inner = tmp_path / "inner"
+    inner.mkdir()
+    path = knot_file(inner, urdf=named)
+    one_line(invoke(["plan", path, "--out", tmp_path / "o", "-q"]), 2,
+             r"k\.yaml: urdf: must name a file in the knot file's folder or below it.* \(option --urdf\)$")
+
+
+def test_a_pipe_in_a_folder_batch_is_a_failed_member_not_skipped(tmp_path):
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    shutil.copy(PUMA, inputs / "a.yaml")
+    os.mkfifo(inputs / "b.yaml")
+    result = run(["plan", inputs, "--solver", "exact", "--no-plots", "--out", tmp_path / "out", "-q"], tmp_path)
+    assert result.returncode == 1 and "b.yaml: is a named pipe" in result.stderr
+    assert (tmp_path / "out" / "a" / "report.json").is_file()
