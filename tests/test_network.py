@@ -23,6 +23,8 @@ from conftest import PUMA, ROOT, make_problem, ref_cost, ref_kkt, ref_stencil_ma
 
 import minjerk_cli as mj
 from minjerk_cli.api import plan as api_plan
+from minjerk_cli.core.network_rk4 import RK4_REAL_LIMIT
+from minjerk_cli.core.network_system import stencil_bound
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.io.config import load_config
 from minjerk_cli.io.knot_file import load_knots
@@ -110,6 +112,18 @@ class RefNetwork:
         return out, (np.array(energies) if energy else None)
 
 
+def rk4_reference(net, y0: np.ndarray, forcing: np.ndarray, step: float, steps: int) -> np.ndarray:
+    """Step-by-step classical RK4 on the library's system ``net.derivative`` (the propagators must reproduce it)."""
+    y = np.array(y0, dtype=float)
+    for _ in range(steps):
+        k1 = net.derivative(y, forcing)
+        k2 = net.derivative(y + 0.5 * step * k1, forcing)
+        k3 = net.derivative(y + 0.5 * step * k2, forcing)
+        k4 = net.derivative(y + step * k3, forcing)
+        y = y + step / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y
+
+
 def rel(a: np.ndarray, b: np.ndarray) -> float:
     """Largest difference relative to the largest entry of the reference."""
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
@@ -160,7 +174,7 @@ def puma_result(puma):
 def stable_limit(problem: Problem, weights=1.0) -> float:
     """The largest stable RK4 step, from a dense eigen-decomposition of the reference system."""
     ev = np.linalg.eigvals(ref_for(problem, weights).jacobian())
-    return nw.RK4_REAL_LIMIT / float(-ev.real.min())
+    return RK4_REAL_LIMIT / float(-ev.real.min())
 
 
 # ---------------------------------------------------------------------------
@@ -218,9 +232,9 @@ def test_rk4_propagators_equal_plain_rk4(which, step_kind, puma, small):
         y = stepper.advance(y, k - done)
         done = k
         check(y, k, "sparse stepper")
-    # the module's own reference loop
+    # a plain loop on the library's own J y + f (no propagator code shared)
     for k in KS[:4]:
-        check(nw.rk4_reference(net, y0, net.forcing, step, k), k, "rk4_reference")
+        check(rk4_reference(net, y0, net.forcing, step, k), k, "rk4_reference")
 
 
 def test_rk4_one_step_matrix_is_the_rk4_polynomial(small):
@@ -308,7 +322,7 @@ def test_rk4_real_limit_constant():
     roots = np.roots([1 / 24, 1 / 6, 1 / 2, 1, 0])
     real = sorted(r.real for r in roots if abs(r.imag) < 1e-12)
     assert len(real) == 2 and real[1] == pytest.approx(0.0, abs=1e-12)
-    assert real[0] == pytest.approx(-nw.RK4_REAL_LIMIT, rel=1e-14)
+    assert real[0] == pytest.approx(-RK4_REAL_LIMIT, rel=1e-14)
 
 
 @pytest.mark.parametrize("which", ["puma", "small"])
@@ -321,13 +335,13 @@ def test_largest_eigenvalue_matches_dense_eigvals(which, puma, small):
     rate = nw.largest_eigenvalue(net)[0]
     assert rate == pytest.approx(fastest, rel=1e-3)
     assert rate == pytest.approx(float(np.abs(ev).max()), rel=1e-3)
-    assert nw.rk4_stability_limit(rate) == pytest.approx(nw.RK4_REAL_LIMIT / fastest, rel=1e-3)
+    assert nw.rk4_stability_limit(rate) == pytest.approx(RK4_REAL_LIMIT / fastest, rel=1e-3)
 
 
 def test_max_stable_step_separates_stable_from_unstable(puma, puma_result):
     info = puma_result.info["stability"]
     limit = info["max_stable_step"]
-    assert limit == pytest.approx(nw.RK4_REAL_LIMIT / info["largest_eigenvalue"], rel=1e-12)
+    assert limit == pytest.approx(RK4_REAL_LIMIT / info["largest_eigenvalue"], rel=1e-12)
     hj_base = ref_for(puma).jacobian()
     eye = np.eye(hj_base.shape[0])
 
@@ -346,7 +360,7 @@ def test_unstable_step_refused_before_integration(puma, puma_result, monkeypatch
     def no_integration(*args, **kwargs):
         raise AssertionError("integration started for a refused step")
 
-    monkeypatch.setattr(nw, "_run_rk4", no_integration)
+    monkeypatch.setattr(nw, "run_rk4", no_integration)
     monkeypatch.setattr(nw, "RK4Powers", no_integration)
     monkeypatch.setattr(nw, "RK4Stepper", no_integration)
     for step in (1.01 * limit, 1.0):
@@ -354,9 +368,23 @@ def test_unstable_step_refused_before_integration(puma, puma_result, monkeypatch
             nw.solve(puma, simon(f"network.step={step!r}"))
         assert f"{limit:.6g}" in str(caught.value)
     # the stiff integrator has no step limit: the check does not apply to it
-    monkeypatch.setattr(nw, "_run_stiff", no_integration)
+    monkeypatch.setattr(nw, "run_stiff", no_integration)
     with pytest.raises(AssertionError, match="integration started"):
         nw.solve(puma, simon("network.integrator=stiff", "network.step=1"))
+
+
+def test_integration_seams_are_the_ones_solve_uses(puma, monkeypatch):
+    """The names replaced above are live: with a stable step, solve reaches each of them."""
+
+    def no_integration(*args, **kwargs):
+        raise AssertionError("integration started")
+
+    for name, sets in (("RK4Powers", ()), ("RK4Stepper", ("network.dense_limit=1",)), ("run_rk4", ()),
+                       ("run_stiff", ("network.integrator=stiff",))):
+        with monkeypatch.context() as patched:
+            patched.setattr(nw, name, no_integration)
+            with pytest.raises(AssertionError, match="integration started"):
+                nw.solve(puma, simon("network.max_time=1", "annealing.enabled=false", *sets))
 
 
 def test_unstable_step_just_below_limit_is_accepted(puma, puma_result):
@@ -610,14 +638,14 @@ def test_annealing_choice_never_worse_than_first_run(small):
 def test_restart_perturbations(small, monkeypatch):
     """Each restart adds r u sqrt(n) to the converged theta (RMS r per neuron), lambda kept."""
     calls = []
-    real = nw._run_rk4
+    real = nw.run_rk4
 
     def spy(net, engine, y0, forcing, *args, **kwargs):
         out = real(net, engine, y0, forcing, *args, **kwargs)
         calls.append((y0.copy(), forcing.copy(), out.state.copy()))
         return out
 
-    monkeypatch.setattr(nw, "_run_rk4", spy)
+    monkeypatch.setattr(nw, "run_rk4", spy)
     restarts, joints, n = 5, small.n_joints, small.n - 1
     result = nw.solve(small, simon(f"annealing.restarts={restarts}", "annealing.perturbation=8", "annealing.seed=2"))
     assert len(calls) == 2  # the first run, then every restart in one batch
@@ -680,7 +708,7 @@ def test_divergence_overflow_is_caught(small):
     y0 = np.vstack([theta0, np.zeros((net.n_lambda, 3))])
     with np.errstate(all="ignore"), pytest.raises(NumericalError, match=r"no longer finite"):
         target = nw.Target(np.full(3, 1e-9), np.zeros((net.n_theta, 3)))
-        nw._run_rk4(net, nw.RK4Powers(net, 5.0), y0, net.forcing, params, rate, None, {}, target)
+        nw.run_rk4(net, nw.RK4Powers(net, 5.0), y0, net.forcing, params, rate, None, {}, target)
 
 
 def test_divergence_cli_writes_nothing(tmp_path, monkeypatch, no_step_limit):
@@ -746,5 +774,5 @@ def test_stencil_bound_is_a_close_upper_bound(h, weight):
     problem = Problem.from_knots(load_knots(PUMA, sample_period=h))
     net = nw.build_network(problem, weight)
     dense = float(np.linalg.eigvalsh(net.hessian.toarray())[-1])
-    bound = nw.stencil_bound(net)
+    bound = stencil_bound(net)
     assert dense <= bound <= dense * 1.06

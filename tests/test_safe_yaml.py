@@ -533,7 +533,9 @@ def _same(a, b) -> bool:
     if isinstance(a, list):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
     if isinstance(a, dict):
-        return list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+        # keys pairwise too: a NaN key (``? .nan``) equals no other loader's NaN object under ==
+        return (len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+                and all(_same(a[x], b[y]) for x, y in zip(a, b, strict=True)))
     return a == b
 
 
