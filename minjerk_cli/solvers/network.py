@@ -113,13 +113,12 @@ def _rk4_engine(net: Network, params: dict):
     max_steps = max(1, int(math.floor(params["max_time"] / step + 1e-9)))
     work = float(net.size) * max_steps
     if work > params["max_neuron_steps"]:
+        # the remedy first: a message is cut to one short line, and what to do must survive the cut
         raise NumericalError(
-            f"network.max_time: rk4 stepped one step at a time would take up to {max_steps:,} steps of "
-            f"{net.size:,} neurons ({work:.2g} neuron-steps, limit network.max_neuron_steps = "
-            f"{params['max_neuron_steps']:.2g}); use the exact method (the network's fixed point, any rate), "
-            f"or network.integrator = stiff (at M = {int(net.problem.interval_samples.max())} samples per "
-            "knot interval the network needs network time ~1e8 (M/80)^6 to converge), or a smaller "
-            "network.max_time"
+            f"network: use the exact method (the network's fixed point) or network.integrator = stiff: rk4 "
+            f"would take up to {work:.2g} neuron-steps ({net.size:,} neurons; limit network.max_neuron_steps = "
+            f"{params['max_neuron_steps']:.2g}); at M = {int(net.problem.interval_samples.max())} samples per "
+            "interval it converges after network time ~1e8 (M/80)^6"
         )
     return RK4Stepper(net, step)
 
