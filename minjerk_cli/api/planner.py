@@ -27,7 +27,7 @@ from minjerk_cli.model.score import Violation
 from minjerk_cli.model.trajectory import FitInfo, Trajectory
 from minjerk_cli.model.validate import number
 from minjerk_cli.resources import WORKING_ARRAYS, available_memory
-from minjerk_cli.solvers import get_solver, methods_with
+from minjerk_cli.solvers import get_solver, methods_with, require
 
 __all__ = ["DEFAULT_METHOD", "plan"]
 
@@ -252,16 +252,12 @@ def _checked_table(knots: Knots, method: str, knot_tolerance: float | None) -> K
     if not isinstance(knots, Knots):
         raise InputError(f"knots: expected mj.Knots (from mj.Knots(...) or mj.load_knots(path)), "
                          f"got {type(knots).__name__}", keyword="knots")
-    caps = get_solver(method).capabilities
+    get_solver(method)
     if knot_tolerance is not None:
-        if not caps.tolerance_bands:
-            raise InputError(f"knot_tolerance: the {method} method does not use tolerance bands; methods that do: "
-                             f"{', '.join(methods_with('tolerance_bands'))}", keyword="knot_tolerance")
+        require(method, "tolerance_bands")
         knots = knots.with_tolerance(knot_tolerance)
-    if not knots.at_rest and not caps.boundary_states:
-        raise InputError(f"{knots.source}: start/end: the {method} method plans only rest-to-rest motions; "
-                         f"methods that honour start and end states: {', '.join(methods_with('boundary_states'))}",
-                         keyword="method")
+    if not knots.at_rest:
+        require(method, "boundary_states", f"{knots.source}: start/end")
     return knots
 
 

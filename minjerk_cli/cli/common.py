@@ -28,7 +28,7 @@ from minjerk_cli.output.files import to_json
 from minjerk_cli.output.folder import child_folder, safe_folder_name
 from minjerk_cli.output.tables import check_finite, printable, to_csv, to_markdown
 from minjerk_cli.output.tables import compact as fmt
-from minjerk_cli.solvers import get_solver, methods_with
+from minjerk_cli.solvers import get_solver, require
 
 EXIT_FAILED = 1
 EXIT_INPUT = 2
@@ -360,11 +360,10 @@ def load_table(knots: Path, sample_period: float | None, duration: float | None,
 
 
 def plan_options(solver: str, tolerance: float | None) -> None:
-    """Refuse flag combinations a method cannot honour, naming the flags, before any work."""
-    spec = get_solver(solver)
-    if tolerance is not None and not spec.capabilities.tolerance_bands:
-        raise InputError(f"--tolerance: the {solver} solver does not use tolerance bands; "
-                         f"use --solver {' or '.join(methods_with('tolerance_bands'))}")
+    """Refuse an unknown method, or a band it cannot honour, before any work (the library's own check)."""
+    get_solver(solver)
+    if tolerance is not None:
+        require(solver, "tolerance_bands")
 
 
 def emit_table(fmt_name: str, columns: Sequence[str], rows: Sequence[Sequence[Any]], data: dict, rich_table) -> None:

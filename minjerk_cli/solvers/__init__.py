@@ -17,7 +17,7 @@ from minjerk_cli.errors import InputError
 if TYPE_CHECKING:
     from minjerk_cli.solvers.base import SolverSpec
 
-__all__ = ["REGISTRY", "get_solver", "methods_with"]
+__all__ = ["REGISTRY", "get_solver", "methods_with", "require"]
 
 #: name -> module defining ``SOLVER``; the order is the order shown to users.
 REGISTRY: dict[str, str] = {
@@ -60,3 +60,36 @@ def methods_with(capability: str) -> list[str]:
     ['quintic', 'trig']
     """
     return [name for name in REGISTRY if getattr(get_solver(name).capabilities, capability)]
+
+
+#: What a method lacking a capability cannot do, for the one message every caller raises.
+_LACKS = {
+    "tolerance_bands": ("knot_tolerance", "does not use tolerance bands; methods that do"),
+    "boundary_states": ("method", "plans only rest-to-rest motions; methods that honour start and end states"),
+    "continuous": ("method", "has no continuous form; methods with one"),
+}
+
+
+def require(name: str, capability: str, where: str = "") -> SolverSpec:
+    """The method ``name``, refused with one line when it lacks ``capability``.
+
+    ``where`` starts the message (default: the argument concerned, e.g. ``knot_tolerance``).
+
+    Raises
+    ------
+    InputError
+        Naming the argument, the method and the methods that have the capability.
+
+    Examples
+    --------
+    >>> require("exact", "tolerance_bands")
+    Traceback (most recent call last):
+    ...
+    minjerk_cli.errors.InputError: knot_tolerance: the exact method does not use tolerance bands; methods that do: quintic, tolerance
+    """
+    spec = get_solver(name)
+    if not getattr(spec.capabilities, capability):
+        keyword, lacks = _LACKS[capability]
+        raise InputError(f"{where or keyword}: the {name} method {lacks}: {', '.join(methods_with(capability))}",
+                         keyword=keyword)
+    return spec
