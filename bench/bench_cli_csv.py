@@ -97,14 +97,15 @@ def stages(knots: str, outdir: str) -> None:
     stage("import polars", lambda: __import__("polars"))
     stage("import the CLI (typer app, minjerk_cli.cli)", lambda: __import__("minjerk_cli.cli"))
     stage("for comparison: import scipy.linalg (the exact solver no longer needs it)", lambda: __import__("scipy.linalg"))
-    from minjerk_cli.core import metrics
+    import minjerk_cli as mj
     from minjerk_cli.api import plan
     from minjerk_cli.api.assess import assess
+    from minjerk_cli.core import metrics
     from minjerk_cli.io.config import load_config
     from minjerk_cli.io.knot_file import load_knots
     from minjerk_cli.io.trajectory_csv import read_trajectory_path
-    from minjerk_cli.output.csv import write_trajectory
     from minjerk_cli.model.problem import Problem
+    from minjerk_cli.output.csv import write_trajectory
     from minjerk_cli.solvers import exact
 
     table = stage("load_knots (1001 knots, YAML)", lambda: load_knots(knots))
@@ -114,8 +115,8 @@ def stages(knots: str, outdir: str) -> None:
     stage("  metrics.score (the differences tile by tile, none kept)", lambda: metrics.score(result))
     stage("for comparison: metrics.differences (made only for --derivatives, ROS output or plots)",
           lambda: metrics.differences(result.samples, result.problem.h))
-    stage("traj.write(out, plots=False) (all of the below)", lambda: traj.write(outdir, plots=False))
-    stage("  traj.report() (report.json content)", traj.report)
+    stage("mj.write(traj, out, plots=False) (all of the below)", lambda: mj.write(traj, outdir, plots=False))
+    stage("  mj.report(traj) (report.json content)", lambda: mj.report(traj))
     path = Path(outdir) / "bench_stage.csv"
     stage("  write_trajectory (CSV, polars)", lambda: write_trajectory(path, traj.times, traj.result.samples,
                                                                         table.joints))

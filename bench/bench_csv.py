@@ -216,7 +216,7 @@ def main() -> None:
     import polars
     import pyarrow
 
-    from minjerk_cli.io.trajectory_csv import read_trajectory, read_trajectory_path
+    from minjerk_cli.io.trajectory_csv import read_trajectory_bytes, read_trajectory_path
     from minjerk_cli.output.csv import write_trajectory
 
     print(f"# CSV engines, {args.rows:,} x 7 float64, {args.reps} repetitions\n")
@@ -250,11 +250,11 @@ def main() -> None:
         results.append(("read", "pyarrow read_csv (engine, in-process)", timed(lambda: pyarrow_read(path["polars"]), reps), None))
         results.append(("read", "minjerk read_trajectory_path", timed(lambda: read_trajectory_path(path["tool"]), reps), None))
 
-        def text_stream():
-            with open(path["tool"], encoding="utf-8-sig", newline="") as fh:
-                read_trajectory(fh, "t.csv")
+        def from_stdin_bytes():
+            read_trajectory_bytes(path["tool"].read_bytes(), "<stdin>")
 
-        results.append(("read", "minjerk read_trajectory (text stream, as the CLI)", timed(text_stream, reps), None))
+        results.append(("read", "minjerk read_trajectory_bytes (bytes in memory, as `-` on stdin)",
+                        timed(from_stdin_bytes, reps), None))
         for engine in ("polars", "pyarrow"):
             runs = [bare(BARE_READ[engine], str(path["bare"])) for _ in range(reps)]
             results.append(("read", f"{engine} bare process `python -c` (read / whole process)",

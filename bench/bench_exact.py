@@ -89,8 +89,8 @@ def child(args: argparse.Namespace) -> None:
 
     from minjerk_cli.io.config import load_config
     from minjerk_cli.io.knot_file import load_knots
-    from minjerk_cli.output.csv import write_trajectory
     from minjerk_cli.model.problem import Problem
+    from minjerk_cli.output.csv import write_trajectory
     from minjerk_cli.solvers import exact
 
     def rss() -> int:
@@ -167,12 +167,13 @@ def breakdown(args: argparse.Namespace) -> None:
     t0 = time.perf_counter()
     import numpy as np  # noqa: F401
 
-    from minjerk_cli.core import metrics
     from minjerk_cli.api import plan
+    from minjerk_cli.core import metrics
     from minjerk_cli.io.config import load_config
     from minjerk_cli.io.knot_file import load_knots
-    from minjerk_cli.output.csv import write_trajectory
     from minjerk_cli.model.problem import Problem
+    from minjerk_cli.output.csv import write_trajectory
+    from minjerk_cli.output.report import report
     from minjerk_cli.solvers import exact
     stages = [("imports (numpy, minjerk_cli modules)", time.perf_counter() - t0)]
     path = Path(args.breakdown)
@@ -193,7 +194,7 @@ def breakdown(args: argparse.Namespace) -> None:
                    lambda: metrics.differences(result.samples, result.problem.h))
     stage("metrics.score", lambda: metrics.score(result, derivs))
     traj = stage("for comparison: mj.plan(knots, 'exact') (solve, differences, score)", lambda: plan(knots, "exact"))
-    stage("traj.report()", traj.report)
+    stage("mj.report(traj)", lambda: report(traj))
     stage("write_trajectory (trajectory.csv)",
           lambda: write_trajectory(out / "trajectory.csv", traj.times, traj.result.samples, knots.joints))
     print(table(["stage", "wall"], [[name, fmt_s(t)] for name, t in stages]))

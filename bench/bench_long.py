@@ -34,8 +34,8 @@ def child(samples: int, repeats: int, chunk: int | None) -> None:
     import numpy as np
 
     import minjerk_cli as mj
-    from minjerk_cli.io.config import defaults
     from minjerk_cli.core import piecewise
+    from minjerk_cli.io.config import defaults
     from minjerk_cli.model.problem import Problem
     from minjerk_cli.solvers import exact
 
