@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.api.assess import COST_KINDS, Criteria, assess, check
+from minjerk_cli.cli import lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import EXIT_FAILED, JointLimitsOption, UrdfOption, handle_errors, read_trajectory_input
 from minjerk_cli.errors import InputError
@@ -28,16 +28,16 @@ def check_command(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No 'ok' line when everything holds.")] = False,
 ) -> None:
     """Check a trajectory against knots and limits: exit 0 when every criterion holds, 1 (one line per failure) when not."""
-    if cost_kind not in COST_KINDS:
-        raise InputError(f"--cost {cost_kind!r}: expected one of {', '.join(COST_KINDS)}")
-    criteria = Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind)
+    if cost_kind not in lib.COST_KINDS:
+        raise InputError(f"--cost {cost_kind!r}: expected one of {', '.join(lib.COST_KINDS)}")
+    criteria = lib.Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind)
     if not criteria.any():
         raise InputError("check: give at least one criterion: --max-knot-error, --max-cost or --limits")
     for name, value in (("--max-knot-error", max_knot_error), ("--max-cost", max_cost)):
         if value is not None and not value >= 0:
             raise InputError(f"{name}: must be a number >= 0, got {value!r}")
     times, values, columns, source = read_trajectory_input(trajectory)
-    failures = check(assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits), criteria)
+    failures = lib.check(lib.assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits), criteria)
     flags = {"max_knot_error": "--max-knot-error", "max_cost": "--max-cost"}
     for f in failures:
         bound = f" exceeds {flags[f.criterion]} {f.bound:g}" if f.bound is not None else ""

@@ -21,11 +21,8 @@ from typing import Annotated, Any, Optional
 import typer
 from typer.exceptions import TyperException
 
+from minjerk_cli.cli import lib
 from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError
-from minjerk_cli.io.knot_file import load_knots
-from minjerk_cli.io.trajectory_csv import read_trajectory_bytes, read_trajectory_path
-from minjerk_cli.output.files import to_json
-from minjerk_cli.output.folder import child_folder, safe_folder_name
 from minjerk_cli.output.tables import check_finite, printable, to_csv, to_markdown
 from minjerk_cli.output.tables import compact as fmt
 from minjerk_cli.solvers import get_solver, require
@@ -243,7 +240,7 @@ def controller_warnings(traj) -> list[str]:
 
 def default_outdir(knots_path: Path) -> Path:
     """``minjerk-out/<knot file stem>/`` (the stem made a safe folder name)."""
-    return child_folder(Path("minjerk-out"), safe_folder_name(knots_path.stem))
+    return lib.child_folder(Path("minjerk-out"), lib.safe_folder_name(knots_path.stem))
 
 
 def metrics_table(title: str, score, joints: Sequence[str], units: str, violations: Sequence = ()):
@@ -336,8 +333,8 @@ def read_trajectory_input(path: str):
             raise InputError("<stdin>: cannot read standard input (closed?); pipe a trajectory CSV into it") from None
         if not data.strip():
             raise InputError("<stdin>: standard input is empty; expected a trajectory CSV with a time column")
-        return (*read_trajectory_bytes(data, "<stdin>"), "<stdin>")
-    return (*read_trajectory_path(path, path), path)
+        return (*lib.read_trajectory_bytes(data, "<stdin>"), "<stdin>")
+    return (*lib.read_trajectory_path(path, path), path)
 
 
 # ---------------------------------------------------------------------------
@@ -355,7 +352,7 @@ ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar
 
 def load_table(knots: Path, sample_period: float | None, duration: float | None, tolerance: float | None):
     """The knot table with the command's overrides and optional band."""
-    table = load_knots(knots, sample_period=sample_period, duration=duration)
+    table = lib.load_knots(knots, sample_period=sample_period, duration=duration)
     return table.with_tolerance(tolerance) if tolerance is not None else table
 
 
@@ -375,7 +372,7 @@ def emit_table(fmt_name: str, columns: Sequence[str], rows: Sequence[Sequence[An
     if fmt_name == "csv":
         sys.stdout.write(to_csv(columns, rows, "<stdout>"))
     elif fmt_name == "json":
-        sys.stdout.write(to_json(data, source="<stdout>"))
+        sys.stdout.write(lib.to_json(data, source="<stdout>"))
     elif fmt_name == "markdown":
         sys.stdout.write(to_markdown(columns, rows, destination="<stdout>"))
     else:

@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.api.compare import compare
+from minjerk_cli.cli import lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     ConfigOption,
@@ -26,10 +26,6 @@ from minjerk_cli.cli.common import (
     warn,
 )
 from minjerk_cli.errors import InputError
-from minjerk_cli.io.config import load_config
-from minjerk_cli.output.files import to_json, write_text
-from minjerk_cli.output.folder import OutputFolder, check_target
-from minjerk_cli.output.plots import plot_compare
 from minjerk_cli.output.tables import printable, to_csv
 
 
@@ -54,27 +50,27 @@ def compare_command(
     check_format(fmt_name)
     if not (trig or quintic):
         raise InputError("compare: choose a baseline: --trig (the paper's) and/or --quintic")
-    config = load_config(config_file, sets or (), sets_name="--set")
+    config = lib.load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, None)
     outdir = Path(out) if out is not None else None
     if outdir is not None:
-        check_target(outdir)
+        lib.check_target(outdir)
     table = load_table(knots, sample_period, duration, tolerance)
     with network_progress(not quiet) as progress:
-        result = compare(table, config, solver, trig=trig, quintic=quintic, progress=progress)
+        result = lib.compare(table, config, solver, trig=trig, quintic=quintic, progress=progress)
     columns, rows, data = result.flat_columns(), result.flat_rows(), result.to_dict()
     if outdir is not None:
         # every text is made (and every number checked finite) before the folder is touched;
         # compare.json goes in last and marks a complete set
         csv_text = to_csv(columns, rows, str(outdir / "compare.csv"))
-        json_text = to_json(data, source=str(outdir / "compare.json"))
-        with OutputFolder(outdir, marker="compare.json") as folder:
-            write_text(folder.path("compare.csv"), csv_text)
+        json_text = lib.to_json(data, source=str(outdir / "compare.json"))
+        with lib.OutputFolder(outdir, marker="compare.json") as folder:
+            lib.write_text(folder.path("compare.csv"), csv_text)
             if plots:
                 series = {m: {"position": p.result.samples, **p.derivatives} for m, p in result.plans.items()}
-                plot_compare(folder.path("compare.png"), result.plans[result.baseline].times, series, table.times,
+                lib.plot_compare(folder.path("compare.png"), result.plans[result.baseline].times, series, table.times,
                              table.values, table.joints, table.units)
-            write_text(folder.path("compare.json"), json_text)
+            lib.write_text(folder.path("compare.json"), json_text)
     emit_table(fmt_name, columns, rows, data, lambda: _rich_table(result, outdir))
     for m, p in result.plans.items():
         if p.diagnostics.converged is False:

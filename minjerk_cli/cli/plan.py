@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.batch import Outcome, expand_inputs, plan_file, plan_many
+from minjerk_cli.cli import lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     EXIT_FAILED,
@@ -40,12 +40,7 @@ from minjerk_cli.cli.common import (
     warn,
 )
 from minjerk_cli.errors import InputError
-from minjerk_cli.io.config import load_config
-from minjerk_cli.output.files import to_json
-from minjerk_cli.output.folder import check_target
-from minjerk_cli.output.report import report
 from minjerk_cli.output.tables import printable
-from minjerk_cli.output.writer import write_stream
 
 TRAJECTORY_FORMATS = ("csv", "ros")
 
@@ -79,18 +74,18 @@ def plan_command(
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     if fmt_name not in TRAJECTORY_FORMATS:
         raise InputError(f"--format {fmt_name!r}: expected one of {', '.join(TRAJECTORY_FORMATS)}")
-    config = load_config(config_file, sets or (), sets_name="--set")
+    config = lib.load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
     load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits)
     write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
                     fit_duration=fit_duration, retime=retime, weight=weight)
-    files = expand_inputs(knots)
+    files = lib.expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":
             raise InputError("--out -: a batch cannot write to stdout; give a folder")
         base = Path(out) if out else Path("minjerk-out")
-        outcomes = plan_many(files, base, jobs=jobs, load=load, write_options=write,
+        outcomes = lib.plan_many(files, base, jobs=jobs, load=load, write_options=write,
                              allow_unconverged=allow_unconverged, **planning)
         raise typer.Exit(_report_batch(outcomes, solver, base, quiet))
 
@@ -98,12 +93,12 @@ def plan_command(
     to_stdout = out == "-"
     outdir = None if to_stdout else (Path(out) if out else default_outdir(path))
     if outdir is not None:
-        check_target(outdir)
+        lib.check_target(outdir)
     with network_progress(not quiet) as progress:
-        traj = plan_file(path, outdir, load=load, write_options=write, progress=progress, **planning)
+        traj = lib.plan_file(path, outdir, load=load, write_options=write, progress=progress, **planning)
     if to_stdout:
-        to_json(report(traj), source="<stdout>")  # a non-finite figure fails before anything is written
-        write_stream(traj, sys.stdout, ros=write["ros"], derivatives=derivatives, ros_scale=ros_scale)
+        lib.to_json(lib.report(traj), source="<stdout>")  # a non-finite figure fails before anything is written
+        lib.write_stream(traj, sys.stdout, ros=write["ros"], derivatives=derivatives, ros_scale=ros_scale)
         sys.stdout.flush()
     diag = traj.diagnostics
     if diag.converged is False:
@@ -134,7 +129,7 @@ def plan_command(
         raise typer.Exit(EXIT_NUMERICAL)
 
 
-def _report_batch(outcomes: list[Outcome], solver: str, base: Path, quiet: bool) -> int:
+def _report_batch(outcomes: list[lib.Outcome], solver: str, base: Path, quiet: bool) -> int:
     """One error line per failed member, the table, and the batch's exit status."""
     for o in outcomes:
         if not o.ok:
@@ -147,7 +142,7 @@ def _report_batch(outcomes: list[Outcome], solver: str, base: Path, quiet: bool)
     return EXIT_FAILED if failed else 0
 
 
-def _batch_table(outcomes: list[Outcome], solver: str, base: Path):
+def _batch_table(outcomes: list[lib.Outcome], solver: str, base: Path):
     from rich import box  # rich loads when a table is drawn: `minjerk --help` stays quick
     from rich.markup import escape
     from rich.table import Table

@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.api.assess import assess
+from minjerk_cli.cli import lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     JointLimitsOption,
@@ -21,9 +21,6 @@ from minjerk_cli.cli.common import (
     read_trajectory_input,
 )
 from minjerk_cli.errors import InputError
-from minjerk_cli.output.files import to_json
-from minjerk_cli.output.folder import publish_single
-from minjerk_cli.output.report import report
 from minjerk_cli.output.tables import printable
 
 
@@ -45,12 +42,12 @@ def report_command(
             if given is not None and Path(out).exists() and Path(given).exists() and os.path.samefile(out, given):
                 raise InputError(f"{out}: the output would overwrite the input", keyword="out")
     times, values, columns, source = read_trajectory_input(trajectory)
-    traj = assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits)
+    traj = lib.assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits)
     # a figure that is not finite is refused (exit 3) naming where it would have gone
     shown = str(out) if out is not None else "<stdout>" if fmt_name == "json" else source
-    text = to_json(report(traj), source=shown)
+    text = lib.to_json(lib.report(traj), source=shown)
     if out is not None:
-        publish_single(Path(out), lambda tmp: tmp.write_text(text, encoding="utf-8"),
+        lib.publish_single(Path(out), lambda tmp: tmp.write_text(text, encoding="utf-8"),
                        same_as=None if trajectory == "-" else Path(trajectory))
     if fmt_name == "json":
         sys.stdout.write(text)

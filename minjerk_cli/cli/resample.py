@@ -8,13 +8,10 @@ from typing import Annotated
 
 import typer
 
-from minjerk_cli.api.assess import sample_period, trajectory_columns
+from minjerk_cli.cli import lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import handle_errors, read_trajectory_input
-from minjerk_cli.core.resample import resample
 from minjerk_cli.errors import InputError
-from minjerk_cli.output.csv import write_rows, write_trajectory
-from minjerk_cli.output.folder import publish_single
 
 
 @app.command("resample")
@@ -29,17 +26,17 @@ def resample_command(
     import numpy as np
 
     times, values, columns, source = read_trajectory_input(trajectory)
-    sample_period(times, source)
-    keep = trajectory_columns(columns)
+    lib.sample_period(times, source)
+    keep = lib.trajectory_columns(columns)
     joints = tuple(columns[i] for i in keep)
     if not joints:
         raise InputError.at(source, "header", "no joint columns besides time")
-    result = resample(times, np.ascontiguousarray(values[:, keep]), period, option="--period")
+    result = lib.resample(times, np.ascontiguousarray(values[:, keep]), period, option="--period")
     extra = result.derivatives if derivatives else None
     if out == "-":
-        write_rows(sys.stdout, result.times, result.samples, joints, extra)
+        lib.write_rows(sys.stdout, result.times, result.samples, joints, extra)
     else:
-        publish_single(Path(out), lambda tmp: write_trajectory(tmp, result.times, result.samples, joints, extra),
+        lib.publish_single(Path(out), lambda tmp: lib.write_trajectory(tmp, result.times, result.samples, joints, extra),
                        same_as=None if trajectory == "-" else Path(trajectory))
     sys.stderr.write(f"minjerk: resampled {times.size} -> {result.times.size} samples at {period:g} s: "
                      f"{result.method}\n")

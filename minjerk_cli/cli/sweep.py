@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.api.sweep import SweepResult, parse_range, sweep
+from minjerk_cli.cli import lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     ConfigOption,
@@ -25,10 +25,6 @@ from minjerk_cli.cli.common import (
     plan_options,
     warn,
 )
-from minjerk_cli.io.config import load_config
-from minjerk_cli.output.files import to_json, write_text
-from minjerk_cli.output.folder import OutputFolder, check_target
-from minjerk_cli.output.plots import plot_sweep
 from minjerk_cli.output.tables import printable, to_csv
 
 
@@ -51,27 +47,27 @@ def sweep_command(
 ) -> None:
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
     check_format(fmt_name)
-    config = load_config(config_file, sets or (), sets_name="--set")
-    section, key, values = parse_range(set_range, "--set-range")
+    config = lib.load_config(config_file, sets or (), sets_name="--set")
+    section, key, values = lib.parse_range(set_range, "--set-range")
     plan_options(solver, tolerance)
     table = load_table(knots, sample_period, duration, tolerance)
     outdir = Path(out) if out is not None else default_outdir(knots) / "sweep"
-    check_target(outdir)
+    lib.check_target(outdir)
 
-    result = sweep(table, config, section, key, values, solver, joint)
+    result = lib.sweep(table, config, section, key, values, solver, joint)
     rows = result.rows()
     # every text is made (and every number checked finite) before the folder is touched;
     # sweep.json goes in last and marks a complete set
-    csv_text = to_csv(SweepResult.COLUMNS, rows, str(outdir / "sweep.csv"))
-    json_text = to_json(result.to_dict(), source=str(outdir / "sweep.json"))
-    with OutputFolder(outdir, marker="sweep.json") as folder:
-        write_text(folder.path("sweep.csv"), csv_text)
+    csv_text = to_csv(lib.SweepResult.COLUMNS, rows, str(outdir / "sweep.csv"))
+    json_text = lib.to_json(result.to_dict(), source=str(outdir / "sweep.json"))
+    with lib.OutputFolder(outdir, marker="sweep.json") as folder:
+        lib.write_text(folder.path("sweep.csv"), csv_text)
         if plots:
-            plot_sweep(folder.path("sweep.png"), result.key, result.values, result.cost, result.knot_error_rms,
+            lib.plot_sweep(folder.path("sweep.png"), result.key, result.values, result.cost, result.knot_error_rms,
                        result.knot_error_max, result.joints, result.units)
-        write_text(folder.path("sweep.json"), json_text)
+        lib.write_text(folder.path("sweep.json"), json_text)
     if not (quiet and fmt_name == "table"):
-        emit_table(fmt_name, SweepResult.COLUMNS, rows, result.to_dict(), lambda: _rich_table(result, outdir))
+        emit_table(fmt_name, lib.SweepResult.COLUMNS, rows, result.to_dict(), lambda: _rich_table(result, outdir))
     stalled = [f"{v:g}" for v, c in zip(result.values, result.converged, strict=True) if c is False]
     if stalled:
         warn(f"the {solver} solver did not converge for {result.key} = {', '.join(stalled)} "
