@@ -24,12 +24,14 @@ def check_command(
     max_knot_error: Annotated[Optional[float], typer.Option("--max-knot-error", metavar="X", help="Fail when any joint misses a knot by more than this [units].")] = None,
     max_cost: Annotated[Optional[float], typer.Option("--max-cost", metavar="X", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
     cost_kind: Annotated[str, typer.Option("--cost", metavar="KIND", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
-    limits: Annotated[bool, typer.Option("--limits", help="Fail on any violation of the knot file's joint limits.")] = False,
+    limits: Annotated[bool, typer.Option("--limits", help="Fail on any violation of the joint limits (implied by --urdf and --joint-limits).")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No 'ok' line when everything holds.")] = False,
 ) -> None:
     """Check a trajectory against knots and limits: exit 0 when every criterion holds, 1 (one line per failure) when not."""
     if cost_kind not in lib.COST_KINDS:
         raise InputError(f"--cost {cost_kind!r}: expected one of {', '.join(lib.COST_KINDS)}")
+    # a robot description is given to be checked against
+    limits = limits or urdf is not None or joint_limits is not None
     criteria = lib.Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind)
     if not criteria.any():
         raise InputError("check: give at least one criterion: --max-knot-error, --max-cost or --limits")

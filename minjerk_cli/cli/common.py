@@ -243,8 +243,10 @@ def default_outdir(knots_path: Path) -> Path:
     return lib.child_folder(Path("minjerk-out"), lib.safe_folder_name(knots_path.stem))
 
 
-def metrics_table(title: str, score, joints: Sequence[str], units: str, violations: Sequence = ()):
+def metrics_table(title: str, score, joints: Sequence[str], units: str, violations: Sequence = (), footer: str = ""):
     """Rich table of the per-joint figures of a Score; joints with a violated limit are marked ``!``.
+
+    ``footer`` (how the timing was chosen, say) opens the caption.
 
     Eight columns of at most seven characters: it fits 80 columns without cutting a number.
     """
@@ -258,6 +260,8 @@ def metrics_table(title: str, score, joints: Sequence[str], units: str, violatio
     caption = ("ctrl cost = 1/2 sum (Δ³θ/h³)² h, the jerk a controller executes through the samples; "
                "Eq.20 = the paper's stencil; " + ("∫ = 1/2 ∫ jerk² dt" if continuous else "zig-zag = alternating "
                f"component [{unit}]") + f"; costs [{unit}²/s⁵], knot max [{unit}], peaks [{unit}/s, /s², /s³]")
+    if footer:
+        caption = f"{printable(footer)}\n{caption}"
     table = Table(title=escape(title), title_justify="left", caption=escape(caption), caption_justify="left",
                   box=box.SIMPLE_HEAD, pad_edge=False)
     heads = ["joint", "ctrl cost", "Eq.20", "∫ cost" if continuous else "zig-zag", "knot max", "peak v", "peak a",

@@ -35,7 +35,7 @@ def compare_command(
     knots: Annotated[Path, typer.Argument(metavar="KNOTS", help="Knot table (.yaml/.yml or .csv).", show_default=False)],
     trig: Annotated[bool, typer.Option("--trig", help="Include the minimum-jerk trigonometric spline (the paper's baseline).")] = False,
     quintic: Annotated[bool, typer.Option("--quintic", help="Include the quintic spline (the continuous optimum).")] = False,
-    solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="The method judged against the baseline.")] = "network",
+    solver: Annotated[str, typer.Option("--solver", "-s", metavar="METHOD", help="The method judged against the baseline (network: the paper's; exact: its optimum, at any rate).")] = "exact",
     config_file: ConfigOption = None,
     sets: SetOption = None,
     fmt_name: FormatOption = "table",

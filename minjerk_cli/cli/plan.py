@@ -111,12 +111,6 @@ def plan_command(
         for v in traj.output_violations:
             warn(f"limit at --output-period {traj.output.period:g} s: {v.joint} {v.quantity} "
                  f"reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})")
-    if traj.fit is not None:
-        warn(f"--fit-duration: planned with T = {traj.fit.duration:g} s (was {traj.fit.original_duration:g} s)")
-    if traj.retimed is not None:
-        r = traj.retimed
-        warn(f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
-             f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); times {', '.join(f'{t:g}' for t in r.times)}")
     if not quiet:
         table = traj.knots
         where = "" if to_stdout else f" -> {outdir}"
@@ -124,9 +118,20 @@ def plan_command(
         mark = " (NOT CONVERGED)" if diag.converged is False else ""
         console(stderr=to_stdout).print(metrics_table(
             f"{table.name}: {solver} solver{mark}, {traj.times.size} samples at {nowrap(f'h = {table.sample_period:g} s')}"
-            f"{rate}{where}", traj.score, table.joints, table.units, traj.violations))
+            f"{rate}{where}", traj.score, table.joints, table.units, traj.violations, footer=_timing(traj)))
     if diag.converged is False and not allow_unconverged:
         raise typer.Exit(EXIT_NUMERICAL)
+
+
+def _timing(traj) -> str:
+    """How the duration or the knot times were chosen: a result of the run, shown with the table, not a warning."""
+    if traj.fit is not None:
+        return f"--fit-duration: T = {traj.fit.duration:g} s fits the limits (was {traj.fit.original_duration:g} s)"
+    if traj.retimed is not None:
+        r = traj.retimed
+        return (f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
+                f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); the times are in report.json")
+    return ""
 
 
 def _report_batch(outcomes: list[lib.Outcome], solver: str, base: Path, quiet: bool) -> int:
