@@ -107,7 +107,10 @@ def solve(problem: Problem, config: dict) -> Result:
             "status": status,
         })
     spline = QuinticSpline(knots.times, values, start, end)
-    return Result(solver="quintic", problem=problem, samples=spline(problem.times), continuous=spline,
+    samples = spline(problem.times)
+    # the spline meets each knot to rounding; the samples at the knots are the knots, bit for bit
+    samples[problem.knot_index] = values
+    return Result(solver="quintic", problem=problem, samples=samples, continuous=spline,
                   diagnostics=diagnostics, knot_targets=targets)
 
 
