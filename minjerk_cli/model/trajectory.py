@@ -182,21 +182,38 @@ class Trajectory:
         shaped = columns.reshape(columns.shape[0], self.batch, -1)
         return np.moveaxis(shaped, 1, 0)
 
-    def __call__(self, t: Any, derivative: int = 0) -> np.ndarray:
-        """Evaluate the continuous form at times ``t`` [s]: shape (len(t), J) [units/s^derivative].
+    def __call__(self, t: Any, derivative: int = 0, extrapolate: bool | str = False) -> np.ndarray:
+        """Evaluate the continuous form at times ``t`` [s], like a scipy spline.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (M,)
+        derivative : int, 0 to 5
+        extrapolate : bool or "raise"
+            Outside [0, T]: ``False`` (default) holds the end state (the end
+            position, and at a rest end zero velocity and acceleration),
+            ``True`` continues the end polynomials, ``"raise"`` refuses.
+
+        Returns
+        -------
+        ndarray
+            Shape (J,) for a scalar ``t``, (M, J) for an array (a batch adds
+            a leading B) [units/s^derivative].
 
         Raises
         ------
         InputError
             For a method without a continuous form (naming those that have
-            one), or a derivative order outside 0..5.
+            one), a derivative order outside 0..5, or a time outside [0, T]
+            with ``extrapolate="raise"``.
 
         Examples
         --------
         >>> import minjerk_cli as mj
         >>> k = mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01)
-        >>> round(float(mj.plan(k)([0.5])[0, 0]), 12)
-        0.5
+        >>> traj = mj.plan(k)
+        >>> traj(0.5).round(12).tolist(), traj([0.5, 3.0]).round(12).tolist(), traj(3.0, 1).tolist()
+        ([0.5], [[0.5], [1.0]], [0.0])
         """
         rep = self.result.continuous
         if rep is None:
@@ -204,8 +221,56 @@ class Trajectory:
                              f"{', '.join(self.continuous_methods) or '(none)'} (or resample its samples)")
         if isinstance(derivative, bool) or not isinstance(derivative, (int, np.integer)) or not 0 <= derivative <= 5:
             raise InputError(f"derivative: expected 0 (position) to 5, got {derivative!r}")
+        if extrapolate not in (True, False, "raise"):
+            raise InputError(f"extrapolate: expected True, False or 'raise', got {extrapolate!r}")
         times = self._times_argument(t)
-        return self._shaped(np.asarray(rep(times, int(derivative))))
+        values = np.asarray(rep(self._inside(times, extrapolate), int(derivative)))
+        if extrapolate is False and derivative > 0:
+            values = self._held(times, values)
+        out = self._shaped(values)
+        return out[..., 0, :] if np.ndim(t) == 0 else out
+
+    def _inside(self, times: np.ndarray, extrapolate: bool | str) -> np.ndarray:
+        end = self.knots.duration
+        outside = (times < 0.0) | (times > end)
+        if not outside.any() or extrapolate is True:
+            return times
+        if extrapolate == "raise":
+            first = float(times[np.argmax(outside)])
+            raise InputError(f"t: {first:g} s is outside the trajectory's [0, {end:g}] s", keyword="t")
+        return np.clip(times, 0.0, end)
+
+    def _held(self, times: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """Derivatives beyond an end: zero where that end is at rest, its own state held otherwise."""
+        before, after = times < 0.0, times > self.knots.duration
+        if self.knots.start.at_rest:
+            values[before] = 0.0
+        if self.knots.end.at_rest:
+            values[after] = 0.0
+        return values
+
+    @property
+    def spline(self) -> Any:
+        """The continuous form as a scipy ``BSpline`` (quintic): ``.derivative()``, ``.integrate()``, roots.
+
+        Raises
+        ------
+        InputError
+            For a method whose continuous form is not a piecewise polynomial.
+
+        Examples
+        --------
+        >>> import minjerk_cli as mj
+        >>> traj = mj.plan(mj.Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01))
+        >>> float(traj.spline(0.5)[0]), traj.spline.k
+        (0.5, 5)
+        """
+        rep = self.result.continuous
+        bspline = getattr(rep, "spline", None)
+        if bspline is None:
+            raise InputError(f"the {self.method} method has no piecewise-polynomial form; "
+                             "evaluate it with traj(t)")
+        return bspline
 
     def _times_argument(self, t: Any) -> np.ndarray:
         """``t`` as a 1-D float array, refused before anything the size of the answer is allocated."""
@@ -286,3 +351,8 @@ class _Columns:
 
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
         return np.asarray(self.rep(t, nu))[:, self.cols]
+
+    @property
+    def spline(self) -> Any:
+        whole = getattr(self.rep, "spline", None)
+        return None if whole is None else type(whole)(whole.t, whole.c[..., self.cols], whole.k)
