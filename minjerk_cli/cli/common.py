@@ -52,6 +52,8 @@ OPTION_FOR = {
     "sets": "--set",
     "period": "--period",
     "jobs": "--jobs",
+    "velocity_scale": "--velocity-scale",
+    "acceleration_scale": "--acceleration-scale",
 }
 
 
@@ -351,6 +353,8 @@ SamplePeriodOption = Annotated[Optional[float], typer.Option("--sample-period", 
 DurationOption = Annotated[Optional[float], typer.Option("--duration", metavar="SECONDS", help="Override T [s] for equally spaced knots.")]
 UrdfOption = Annotated[Optional[Path], typer.Option("--urdf", metavar="FILE", help="Take joint limits (position, velocity) from this URDF; the knot file's own limits win.")]
 JointLimitsOption = Annotated[Optional[Path], typer.Option("--joint-limits", metavar="FILE", help="Take joint limits (velocity, acceleration, jerk) from this MoveIt joint_limits.yaml; the knot file's own limits win.")]
+VelocityScaleOption = Annotated[float, typer.Option("--velocity-scale", metavar="S", help="Scale every velocity limit by S in (0, 1], as MoveIt's velocity scaling factor.")]
+AccelerationScaleOption = Annotated[float, typer.Option("--acceleration-scale", metavar="S", help="Scale every acceleration limit by S in (0, 1], as MoveIt's acceleration scaling factor.")]
 ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot, replacing the file's (for the tolerance and quintic solvers).")]
 
 

@@ -21,6 +21,7 @@ from minjerk_cli.cli.common import (
     EXIT_FAILED,
     EXIT_NUMERICAL,
     MESSAGE_LIMIT,
+    AccelerationScaleOption,
     ConfigOption,
     DurationOption,
     JointLimitsOption,
@@ -28,6 +29,7 @@ from minjerk_cli.cli.common import (
     SetOption,
     ToleranceOption,
     UrdfOption,
+    VelocityScaleOption,
     console,
     controller_warnings,
     default_outdir,
@@ -66,6 +68,8 @@ def plan_command(
     weight: Annotated[Optional[float], typer.Option("--weight", metavar="W", help="With --retime time-jerk: the weight of time against jerk, 0 to 1.")] = None,
     urdf: UrdfOption = None,
     joint_limits: JointLimitsOption = None,
+    velocity_scale: VelocityScaleOption = 1.0,
+    acceleration_scale: AccelerationScaleOption = 1.0,
     ros_scale: Annotated[Optional[float], typer.Option("--ros-scale", metavar="FACTOR", help="With --format ros: the factor from the knot file's units to SI (needed for units other than deg, rad, mm, m).")] = None,
     fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
     jobs: Annotated[int, typer.Option("--jobs", "-j", metavar="N", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
@@ -76,7 +80,8 @@ def plan_command(
         raise InputError(f"--format {fmt_name!r}: expected one of {', '.join(TRAJECTORY_FORMATS)}")
     config = lib.load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
-    load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits)
+    load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits,
+                velocity_scale=velocity_scale, acceleration_scale=acceleration_scale)
     write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
                     fit_duration=fit_duration, retime=retime, weight=weight)

@@ -217,6 +217,8 @@ def load_knots(
     default_duration: float | None = None,
     urdf: str | Path | None = None,
     joint_limits: str | Path | None = None,
+    velocity_scale: float = 1.0,
+    acceleration_scale: float = 1.0,
 ) -> Knots:
     """Read and validate a knot table.
 
@@ -240,6 +242,9 @@ def load_knots(
         A URDF and a MoveIt ``joint_limits.yaml`` to take joint limits from
         (after the file's own ``urdf:``/``joint_limits:``; see
         :func:`with_robot_limits`).
+    velocity_scale, acceleration_scale : float in (0, 1]
+        Factors on every velocity and acceleration limit once they are
+        merged, as MoveIt's scaling factors.
 
     Returns
     -------
@@ -257,9 +262,13 @@ def load_knots(
     suffix = path.suffix.lower()
     described = {"urdf": urdf, "joint_limits": joint_limits}
     if suffix in (".yaml", ".yml"):
-        return _load_yaml(path, sample_period, duration, units, described)
-    if suffix == ".csv":
-        return with_robot_limits(_load_csv(path, sample_period, duration, units, default_duration), **described)
+        table = _load_yaml(path, sample_period, duration, units, described)
+    elif suffix == ".csv":
+        table = with_robot_limits(_load_csv(path, sample_period, duration, units, default_duration), **described)
+    else:
+        table = None
+    if table is not None:
+        return table.with_limit_scale(velocity=velocity_scale, acceleration=acceleration_scale)
     if not path.exists():
         raise InputError(f"{path}: file not found")
     raise InputError(f"{path}: unknown knot file type {suffix or '(none)'!r}; use .yaml, .yml or .csv")

@@ -194,6 +194,30 @@ class Knots:
         """The same knots at new times (validated like a file's ``times``)."""
         return replace(self, times=np.asarray(times, dtype=float))
 
+    def with_limit_scale(self, velocity: float = 1.0, acceleration: float = 1.0) -> Knots:
+        """The same knots with the velocity and acceleration limits scaled, as MoveIt's scaling factors do.
+
+        Each factor is in (0, 1]; a joint without a limit stays without one.
+
+        Examples
+        --------
+        >>> k = Knots(times=[0, 1], values=[[0.0], [1.0]], sample_period=0.01, limits={"j1": {"velocity": 2.0}})
+        >>> float(k.with_limit_scale(velocity=0.5).limits.velocity[0])
+        1.0
+        """
+        factors = {}
+        for name, value in (("velocity_scale", velocity), ("acceleration_scale", acceleration)):
+            factor = number(value, self.source, name, positive=True, keyword=name)
+            if factor > 1.0:
+                raise InputError.at(self.source, name, f"must be in (0, 1], got {factor:g}", keyword=name)
+            factors[name] = factor
+        if self.limits is None or (factors["velocity_scale"] == 1.0 and factors["acceleration_scale"] == 1.0):
+            return self
+        lim = self.limits
+        scaled = JointLimits(lim.position_min, lim.position_max, lim.velocity * factors["velocity_scale"],
+                             lim.acceleration * factors["acceleration_scale"], lim.jerk)
+        return replace(self, limits=scaled)
+
     def with_tolerance(self, band: float) -> Knots:
         """The same knots with one tolerance band ``+-band`` [units] on every interior knot.
 
