@@ -12,8 +12,10 @@ removed.
 
 from __future__ import annotations
 
+import inspect
 import multiprocessing
 import os
+import pickle
 import signal
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -26,6 +28,7 @@ from minjerk_cli.api.planner import plan
 from minjerk_cli.errors import InputError, MinjerkError, NumericalError
 from minjerk_cli.io.knot_file import load_knots
 from minjerk_cli.io.units import si_scale
+from minjerk_cli.messages import clip
 from minjerk_cli.model.trajectory import Trajectory
 from minjerk_cli.output.folder import check_target, child_folder, safe_folder_name
 from minjerk_cli.output.writer import write
@@ -64,6 +67,8 @@ class Outcome:
     violations : int
         Limits broken (on the sample and the output grid).
     converged : bool or None
+    keyword : str or None
+        The library argument the failure is about, when there is one.
     """
 
     file: str
@@ -76,6 +81,7 @@ class Outcome:
     knot_error_max: float = float("nan")
     violations: int = 0
     converged: bool | None = None
+    keyword: str | None = None
 
     @property
     def interrupted(self) -> bool:
@@ -140,15 +146,15 @@ def _member(job: _Job) -> Outcome:
     """One file of a batch, in this process or a worker: never raises, except KeyboardInterrupt."""
     knots = job.knots
 
-    def failed(message: str, error: type) -> Outcome:
+    def failed(message: str, error: type, keyword: str | None = None) -> Outcome:
         if not message.startswith(str(knots)):
             message = f"{knots}: {message}"  # numerical errors do not name the file themselves
-        return Outcome(file=str(knots), ok=False, message=message, error=error)
+        return Outcome(file=str(knots), ok=False, message=clip(message), error=error, keyword=keyword)
 
     try:
         traj = plan_file(knots, job.out, load=job.load, write_options=job.write, **job.plan)
     except MinjerkError as exc:
-        return failed(str(exc), type(exc))
+        return failed(str(exc), type(exc), exc.keyword)
     except OSError as exc:
         return failed(f"{exc.filename or knots}: {exc.strerror or exc}", OSError)
     except MemoryError:
@@ -163,7 +169,7 @@ def _member(job: _Job) -> Outcome:
                    knot_error_max=float(score.knot_error_max.max()), violations=len(traj.violations),
                    converged=diag.converged)
     if diag.converged is False and not job.allow_unconverged:
-        return Outcome(ok=False, error=NumericalError, **figures,
+        return Outcome(ok=False, error=NumericalError, keyword="allow_unconverged", **figures,
                        message=f"{knots}: the {traj.method} method did not converge (outputs written, marked "
                                "unconverged; allow_unconverged accepts them)")
     return Outcome(ok=True, **figures)
@@ -173,10 +179,18 @@ def _interrupted(job: _Job) -> Outcome:
     return Outcome(file=str(job.knots), ok=False, message=f"{job.knots}: interrupted", error=KeyboardInterrupt)
 
 
-def _worker_init() -> None:
+def _sigmask(how: int) -> None:
+    """Block or unblock Ctrl-C in this thread, where the platform can (not on Windows)."""
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(how, {signal.SIGINT})
+
+
+def _worker_init(pids=None) -> None:
     """A pool worker ignores Ctrl-C between members (an idle worker must not die with a traceback)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    _sigmask(signal.SIG_UNBLOCK)
+    if pids is not None:
+        pids.put(os.getpid())  # so that the batch can pass a Ctrl-C on to every worker
 
 
 def _worker_member(job: _Job) -> Outcome:
@@ -231,12 +245,12 @@ def _run_isolated(job: _Job) -> Outcome:
     ctx = _context()
     receive, send = ctx.Pipe(duplex=False)
     # the child starts with Ctrl-C blocked and ignores it until it runs the member
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    _sigmask(signal.SIG_BLOCK)
     try:
         child = ctx.Process(target=_isolated_child, args=(job, send), daemon=True)
         child.start()
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        _sigmask(signal.SIG_UNBLOCK)
     send.close()
     try:
         try:
@@ -259,45 +273,58 @@ def _run_isolated(job: _Job) -> Outcome:
 
 def _run_pool(work: list[_Job], jobs: int) -> list[Outcome]:
     """Plan the members in a process pool; members a dying worker took down are re-run one by one, isolated."""
-    outcomes: list[Outcome | None] = [None] * len(work)
-    broken: list[int] = []
-    pool = None
+    ctx = _context()
+    pids = ctx.SimpleQueue()
+    # workers start with Ctrl-C blocked: none can die of it before _worker_init ignores it
+    _sigmask(signal.SIG_BLOCK)
     try:
-        # workers start with Ctrl-C blocked: none can die of it before _worker_init ignores it
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            pool = ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=_context(),
-                                       initializer=_worker_init)
-            futures = []
-            for item in work:
-                try:
-                    futures.append(pool.submit(_worker_member, item))
-                except BrokenProcessPool:  # a worker died already: the rest are re-run below
-                    futures.append(None)
-        finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a Ctrl-C meanwhile is raised here
-        for i, future in enumerate(futures):
-            try:
-                if future is None:
-                    raise BrokenProcessPool
-                outcomes[i] = future.result()
-            except BrokenProcessPool:
-                broken.append(i)
+        pool = ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=ctx, initializer=_worker_init,
+                                   initargs=(pids,))
+    finally:
+        _sigmask(signal.SIG_UNBLOCK)
+    try:
+        outcomes, broken = _collect(pool, work)
     except KeyboardInterrupt:
-        if pool is not None:
-            # Ctrl-C at the terminal reaches the workers too; `kill -INT` of this process alone is passed on
-            processes = getattr(pool, "_processes", None) or {}
-            for process in list(processes.values()):
-                try:
-                    os.kill(process.pid, signal.SIGINT)
-                except (OSError, AttributeError, TypeError):
-                    pass
-            pool.shutdown(wait=True, cancel_futures=True)
+        _interrupt_workers(pids)  # Ctrl-C at the terminal reaches them too; `kill -INT` of this process alone not
+        pool.shutdown(wait=True, cancel_futures=True)
         raise
-    pool.shutdown(wait=True)
+    finally:
+        pool.shutdown(wait=True)
     for i in broken:
         outcomes[i] = _run_isolated(work[i])
     return outcomes
+
+
+def _collect(pool: ProcessPoolExecutor, work: list[_Job]) -> tuple[list[Outcome | None], list[int]]:
+    """Every member's outcome from the pool, and the members a dead worker took down."""
+    _sigmask(signal.SIG_BLOCK)
+    try:
+        futures = []
+        for item in work:
+            try:
+                futures.append(pool.submit(_worker_member, item))
+            except BrokenProcessPool:  # a worker died already: the rest are re-run one by one
+                futures.append(None)
+    finally:
+        _sigmask(signal.SIG_UNBLOCK)  # a Ctrl-C meanwhile is raised here
+    outcomes: list[Outcome | None] = [None] * len(work)
+    broken: list[int] = []
+    for i, future in enumerate(futures):
+        try:
+            if future is None:
+                raise BrokenProcessPool
+            outcomes[i] = future.result()
+        except BrokenProcessPool:
+            broken.append(i)
+    return outcomes, broken
+
+
+def _interrupt_workers(pids) -> None:
+    while not pids.empty():
+        try:
+            os.kill(pids.get(), signal.SIGINT)
+        except (OSError, TypeError, ValueError):
+            pass
 
 
 def plan_many(files: Sequence[str | Path], out: str | Path, *, jobs: int = 1, load: Mapping[str, Any] | None = None,
@@ -344,20 +371,55 @@ def plan_many(files: Sequence[str | Path], out: str | Path, *, jobs: int = 1, lo
     >>> [(o.ok, o.error.__name__ if o.error else None) for o in got]
     [(True, None), (False, 'InputError')]
     """
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"jobs: expected a whole number of processes >= 1, got {jobs!r}", keyword="jobs")
-    base = Path(out)
-    check_target(base)
-    members = expand_inputs([Path(f) for f in files])
+    files, base = _check_request(files, out, jobs, load, write_options, plan_options)
+    members = expand_inputs(files)
     work = [_Job(knots=f, out=d, load=dict(load or {}), plan=dict(plan_options), write=dict(write_options or {}),
                  allow_unconverged=allow_unconverged) for f, d in zip(members, batch_folders(members, base), strict=True)]
     if jobs > 1 and len(work) > 1:
+        _check_picklable(work)
         outcomes = _run_pool(work, jobs)
     else:
         outcomes = [_member(job) for job in work]
     if any(o.interrupted for o in outcomes):
         raise KeyboardInterrupt
     return outcomes
+
+
+def _check_request(files: Any, out: Any, jobs: Any, load: Any, write_options: Any, plan_options: dict
+                   ) -> tuple[list[Path], Path]:
+    """Refuse what cannot be a batch before any member runs; the files as paths and the base folder."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"jobs: expected a whole number of processes >= 1, got {jobs!r}", keyword="jobs")
+    if jobs > 1 and multiprocessing.parent_process() is not None:
+        raise InputError("jobs: plan_many with worker processes was called while a worker imported the script; "
+                         "put the call under `if __name__ == \"__main__\":`", keyword="jobs")
+    if isinstance(files, (str, os.PathLike)):
+        files = [files]
+    if isinstance(files, bytes) or not all(isinstance(f, (str, os.PathLike)) and not isinstance(f, bytes)
+                                           for f in files):
+        raise InputError("files: expected knot file paths (str or Path)", keyword="files")
+    if not isinstance(out, (str, os.PathLike)) or not str(out):
+        raise InputError(f"out: expected a folder path, got {out!r}", keyword="out")
+    for name, given, function in (("load", load, load_knots), ("write_options", write_options, write),
+                                  ("plan_options", plan_options, plan)):
+        if given is not None and not isinstance(given, Mapping):
+            raise InputError(f"{name}: expected a mapping of keywords, got {type(given).__name__}", keyword=name)
+        accepted = set(inspect.signature(function).parameters) - {"knots", "path", "traj", "outdir", "progress"}
+        unknown = sorted(set(given or {}) - accepted) if "options" not in accepted else []
+        if unknown:
+            raise InputError(f"{name}: unknown keyword {unknown[0]!r}; accepted: {', '.join(sorted(accepted))}",
+                             keyword=name)
+    base = Path(out)
+    check_target(base, link_ok=True)  # minjerk only adds folders there
+    return [Path(f) for f in files], base
+
+
+def _check_picklable(work: list[_Job]) -> None:
+    try:
+        pickle.dumps(work)
+    except Exception as exc:
+        raise InputError(f"plan_options: cannot be sent to a worker process ({type(exc).__name__}: {exc}); "
+                         "use jobs=1 or plain values", keyword="jobs") from None
 
 
 def expand_inputs(paths: list[Path]) -> list[Path]:

@@ -54,12 +54,19 @@ OPTION_FOR = {
     "jobs": "--jobs",
     "velocity_scale": "--velocity-scale",
     "acceleration_scale": "--acceleration-scale",
+    "allow_unconverged": "--allow-unconverged",
 }
 
 
 #: Longest error or warning line (after ``minjerk: error: ``): the middle of a longer one is elided.
 MESSAGE_LIMIT = 300
 EXIT_INTERRUPTED = 130
+
+
+def with_flag(message: str, keyword: str | None) -> str:
+    """A library message with the command line's flag for the argument it names, when there is one."""
+    flag = OPTION_FOR.get(keyword or "")
+    return f"{message} (option {flag})" if flag and flag not in message else message
 
 
 def exit_status(error: type) -> int:
@@ -167,11 +174,7 @@ def handle_errors(func: Callable) -> Callable:
             flush()
             return result
         except MinjerkError as exc:
-            message = str(exc)
-            flag = OPTION_FOR.get(exc.keyword or "")
-            if flag and flag not in message:
-                message += f" (option {flag})"
-            fail(message, exit_status(type(exc)))
+            fail(with_flag(str(exc), exc.keyword), exit_status(type(exc)))
         except MemoryError:
             fail(_named(subject, "out of memory; use a larger sample period or fewer samples"), EXIT_NUMERICAL)
         except ArithmeticError as exc:  # a float overflow Python raises instead of returning inf

@@ -40,6 +40,7 @@ from minjerk_cli.cli.common import (
     nowrap,
     plan_options,
     warn,
+    with_flag,
 )
 from minjerk_cli.errors import InputError
 from minjerk_cli.output.tables import printable
@@ -70,7 +71,7 @@ def plan_command(
     joint_limits: JointLimitsOption = None,
     velocity_scale: VelocityScaleOption = 1.0,
     acceleration_scale: AccelerationScaleOption = 1.0,
-    ros_scale: Annotated[Optional[float], typer.Option("--ros-scale", metavar="FACTOR", help="With --format ros: the factor from the knot file's units to SI (needed for units other than deg, rad, mm, m).")] = None,
+    ros_scale: Annotated[Optional[float], typer.Option("--ros-scale", metavar="FACTOR", help="The factor from the knot file's units to SI, for units other than deg, rad, mm, m (with --format ros, --urdf or --joint-limits).")] = None,
     fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
     jobs: Annotated[int, typer.Option("--jobs", "-j", metavar="N", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
     allow_unconverged: Annotated[bool, typer.Option("--allow-unconverged", help="Exit 0 even when an iterative method (the network) stops before converging (its outputs are written and marked either way).")] = False,
@@ -81,7 +82,7 @@ def plan_command(
     config = lib.load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
     load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits,
-                velocity_scale=velocity_scale, acceleration_scale=acceleration_scale)
+                velocity_scale=velocity_scale, acceleration_scale=acceleration_scale, ros_scale=ros_scale)
     write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
                     fit_duration=fit_duration, retime=retime, weight=weight)
@@ -123,19 +124,27 @@ def plan_command(
         mark = " (NOT CONVERGED)" if diag.converged is False else ""
         console(stderr=to_stdout).print(metrics_table(
             f"{table.name}: {solver} solver{mark}, {traj.times.size} samples at {nowrap(f'h = {table.sample_period:g} s')}"
-            f"{rate}{where}", traj.score, table.joints, table.units, traj.violations, footer=_timing(traj)))
+            f"{rate}{where}", traj.score, table.joints, table.units, traj.violations,
+            footer=_timing(traj, not to_stdout)))
+    elif to_stdout and _timing(traj, False):
+        sys.stderr.write(f"minjerk: {printable(_timing(traj, False), MESSAGE_LIMIT)}\n")  # no file keeps it
     if diag.converged is False and not allow_unconverged:
         raise typer.Exit(EXIT_NUMERICAL)
 
 
-def _timing(traj) -> str:
-    """How the duration or the knot times were chosen: a result of the run, shown with the table, not a warning."""
+def _timing(traj, written: bool) -> str:
+    """How the duration or the knot times were chosen: a result of the run, shown with the table, not a warning.
+
+    When nothing is written (``--out -``) the chosen times are given here, since no knots file holds them.
+    """
     if traj.fit is not None:
         return f"--fit-duration: T = {traj.fit.duration:g} s fits the limits (was {traj.fit.original_duration:g} s)"
     if traj.retimed is not None:
         r = traj.retimed
+        where = ("the times are in knots_retimed.yaml" if written else
+                 "times " + ", ".join(f"{t:g}" for t in r.times))
         return (f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
-                f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); the times are in report.json")
+                f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); {where}")
     return ""
 
 
@@ -143,7 +152,7 @@ def _report_batch(outcomes: list[lib.Outcome], solver: str, base: Path, quiet: b
     """One error line per failed member, the table, and the batch's exit status."""
     for o in outcomes:
         if not o.ok:
-            sys.stderr.write(f"minjerk: error: {printable(o.message, MESSAGE_LIMIT)}\n")
+            sys.stderr.write(f"minjerk: error: {printable(with_flag(o.message, o.keyword), MESSAGE_LIMIT)}\n")
     if not quiet:
         console().print(_batch_table(outcomes, solver, base))
     failed = sum(not o.ok for o in outcomes)

@@ -103,21 +103,34 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
         times=knot_times, sample_period=h, source=source, tolerance=tolerance, limits=limits,
         start=doc.get("start"), end=doc.get("end"),
     )
-    described = dict(described)
+    described, outside = _named_descriptions(doc, path, described)
+    try:
+        return with_robot_limits(table, **described)
+    except InputError as exc:
+        # a description outside the knot file's folder: say it failed, but quote nothing of it
+        named = next((described[k] for k in outside if str(exc).startswith(str(described[k]))), None)
+        if named is None:
+            raise
+        key = next(k for k in outside if described[k] == named)
+        raise InputError.at(source, key, f"{brief(str(named))} is not a usable {key.replace('_', ' ')} file (it is "
+                            f"outside the knot file's folder, so its contents are not quoted; give it as the {key} "
+                            "argument to see why)", keyword=key) from None
+
+
+def _named_descriptions(doc: dict, path: Path, described: dict) -> tuple[dict, list[str]]:
+    """The descriptions to read: the caller's, else the knot file's own (relative to it); which lie outside it."""
+    described, outside = dict(described), []
     for key in ("urdf", "joint_limits"):
         # a description given by the caller replaces the file's
         if key in doc and described.get(key) is None:
             if not isinstance(doc[key], str) or not doc[key].strip():
-                raise InputError.at(source, key, f"expected the path of a file (relative to the knot file), got "
-                                                 f"{brief(doc[key])}")
+                raise InputError.at(str(path), key, f"expected the path of a file (relative to the knot file), got "
+                                                    f"{brief(doc[key])}")
             named = Path(doc[key])
             if named.is_absolute() or ".." in named.parts:
-                # a knot file from elsewhere must not make minjerk read, and quote, files outside its folder
-                raise InputError.at(source, key, "must name a file in the knot file's folder or below it, got "
-                                                 f"{brief(doc[key])}; give a file elsewhere as the {key} argument",
-                                    keyword=key)
+                outside.append(key)
             described[key] = path.parent / named
-    return with_robot_limits(table, **described) if described else table
+    return described, outside
 
 
 def _load_ros(path: Path, h_override: float | None, t_override: float | None, units_override: str | None) -> Knots:
@@ -147,7 +160,10 @@ def _load_csv(path: Path, h_override: float | None, t_override: float | None,
               units_override: str | None, default_duration: float | None = None) -> Knots:
     source = str(path)
     reader = csv.reader(read_text(path).splitlines())
-    table = [row for row in reader if row and any(cell.strip() for cell in row)]
+    try:
+        table = [row for row in reader if row and any(cell.strip() for cell in row)]
+    except csv.Error as exc:  # a cell over the csv module's field limit, a stray quote
+        raise InputError.at(source, f"line {reader.line_num}", f"malformed CSV: {exc}") from None
     if not table:
         raise InputError(f"{source}: empty CSV; expected a header of joint names and one row per knot")
     header = [cell.strip() for cell in table[0]]
@@ -219,6 +235,7 @@ def load_knots(
     joint_limits: str | Path | None = None,
     velocity_scale: float = 1.0,
     acceleration_scale: float = 1.0,
+    ros_scale: float | None = None,
 ) -> Knots:
     """Read and validate a knot table.
 
@@ -242,6 +259,9 @@ def load_knots(
         A URDF and a MoveIt ``joint_limits.yaml`` to take joint limits from
         (after the file's own ``urdf:``/``joint_limits:``; see
         :func:`with_robot_limits`).
+    ros_scale : float, optional
+        Table units -> SI factor, for units with no known one, to convert the
+        descriptions' limits.
     velocity_scale, acceleration_scale : float in (0, 1]
         Factors on every velocity and acceleration limit once they are
         merged, as MoveIt's scaling factors.
@@ -260,7 +280,7 @@ def load_knots(
                          keyword="knots")
     path = Path(path)
     suffix = path.suffix.lower()
-    described = {"urdf": urdf, "joint_limits": joint_limits}
+    described = {"urdf": urdf, "joint_limits": joint_limits, "ros_scale": ros_scale}
     if suffix in (".yaml", ".yml"):
         table = _load_yaml(path, sample_period, duration, units, described)
     elif suffix == ".csv":

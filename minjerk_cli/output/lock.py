@@ -93,33 +93,59 @@ def acquire_lock(path: Path, target: Path, timeout: float) -> tuple[int, bool]:
 
 
 def _open_own(path: Path, target: Path) -> int:
-    """The lock file, opened without following a link: created with the signature, or one that carries it."""
+    """The lock file, never through a link: made here with the signature, or an existing one that carries it."""
     try:
-        fd = os.open(path, _OPEN_FLAGS, 0o666)
+        fd = os.open(path, _OPEN_FLAGS | os.O_EXCL, 0o666)
+    except FileExistsError:
+        fd = None
     except OSError as exc:
-        if exc.errno == _errno.ELOOP:
-            raise OutputError(f"{path}: is a symbolic link where minjerk keeps the lock of {target}; "
-                              "remove it", path=path) from None
-        raise OutputError.from_os(target, exc, "cannot lock") from exc
+        raise _lock_error(path, target, exc) from None
+    if fd is not None:
+        with contextlib.suppress(OSError):  # a full disk still takes an empty lock file, and so do we
+            os.pwrite(fd, SIGNATURE, 0)
+        return fd
     try:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            raise OutputError(f"{path}: is not a regular file, yet minjerk keeps the lock of {target} there; "
-                              "remove it", path=path)
-        head = os.pread(fd, len(SIGNATURE) + 1, 0)
-        if head == b"":
-            with contextlib.suppress(OSError):  # a full disk still takes an empty lock file, and so do we
-                os.pwrite(fd, SIGNATURE, 0)
-        elif head != SIGNATURE:
-            raise OutputError(f"{path}: exists and is not minjerk's lock file; move it, or choose another output "
-                              "folder", path=path)
+        fd = os.open(path, _OPEN_FLAGS & ~os.O_CREAT)
+    except FileNotFoundError:  # the holder removed it as we looked: make our own
+        return _open_own(path, target)
     except OSError as exc:
-        os.close(fd)
-        raise OutputError.from_os(path, exc, "cannot lock") from exc
+        raise _lock_error(path, target, exc) from None
+    try:
+        _check_signed(fd, path, target)
     except BaseException:
         os.close(fd)
         raise
     return fd
+
+
+def _lock_error(path: Path, target: Path, exc: OSError) -> OutputError:
+    if exc.errno == _errno.ELOOP:
+        return OutputError(f"{path}: is a symbolic link where minjerk keeps the lock of {target}; remove it",
+                           path=path)
+    return OutputError.from_os(target, exc, "cannot lock")
+
+
+def _check_signed(fd: int, path: Path, target: Path) -> None:
+    """Refuse an existing lock path that is not a regular file carrying minjerk's signature."""
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        raise OutputError(f"{path}: is not a regular file, yet minjerk keeps the lock of {target} there; "
+                          "remove it", path=path)
+    for _ in range(20):  # another run may have made it an instant ago and be writing the signature
+        head = os.pread(fd, len(SIGNATURE) + 1, 0)
+        if head == SIGNATURE:
+            return
+        if head:
+            break
+        time.sleep(_POLL / 10)
+    if os.fstat(fd).st_size == 0 and fcntl is not None:
+        # an empty file that a run holds locked is that run's, made on a full disk
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        except OSError:
+            return
+    raise OutputError(f"{path}: exists and is not minjerk's lock file; move it, or choose another output folder",
+                      path=path)
 
 
 def _still_at(path: Path, fd: int) -> bool:

@@ -142,13 +142,17 @@ def child_folder(base: Path, name: str) -> Path:
 # target checks
 
 
-def check_target(path: Path) -> None:
+def check_target(path: Path, *, link_ok: bool = False) -> None:
     """Refuse an output folder that cannot be one, before any work.
 
     Parameters
     ----------
     path : Path
         The output folder; it may be missing or empty.
+    link_ok : bool
+        Accept a symbolic link: for a folder minjerk only adds to (a batch's
+        parent, the folder of a one-file output), never one whose files it
+        replaces or deletes.
 
     Raises
     ------
@@ -172,7 +176,7 @@ def check_target(path: Path) -> None:
     path = Path(path)
     if not _split(path)[1]:
         raise InputError(f"{path}: cannot be an output folder")
-    if path.is_symlink():
+    if path.is_symlink() and not link_ok:
         # everything written and deleted would land where the link points, beside the user's own files
         raise InputError(f"{path}: is a symbolic link; give the folder it points to, {os.path.realpath(path)}",
                          keyword="out")
@@ -240,7 +244,7 @@ def publish_single(path: Path, write: Callable[[Path], None], *, same_as: Path |
         raise InputError(f"{path}: exists and is not a regular file; the output must be a file name", keyword="out")
     if same_as is not None and path.exists() and Path(same_as).exists() and os.path.samefile(path, same_as):
         raise InputError(f"{path}: the output would overwrite the input", keyword="out")
-    check_target(path.parent)
+    check_target(path.parent, link_ok=True)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -320,12 +320,11 @@ def _reason(problem: Problem, params: dict, end_time: float, choice: _Choice, ta
         return None
     scale = column_scale(problem.values)
     worst = int(np.argmax(choice.distance / target.tol))
-    return (f"stopped at network time {end_time:g} (network.max_time = {params['max_time']:g}) "
-            f"{float(choice.distance[worst] / scale[worst]):.3g} of the knot span from the exact fixed point "
-            f"(joint {problem.column_names[worst]}), above network.tolerance = {params['tolerance']:g} "
-            f"(relative); the network's slowest decay rate falls like M^-6, with "
-            f"M = {int(problem.interval_samples.max())} samples per knot interval here: raise "
-            "network.max_time, or use the exact method for the same fixed point at any sampling rate")
+    # the remedy first: a warning line is cut to 300 characters
+    return (f"raise network.max_time or use the exact method (the same fixed point): stopped at network time "
+            f"{end_time:g}, {float(choice.distance[worst] / scale[worst]):.3g} of the knot span from the fixed "
+            f"point (joint {problem.column_names[worst]}; network.tolerance = {params['tolerance']:g}); the slowest "
+            f"decay falls like M^-6, M = {int(problem.interval_samples.max())} here")
 
 
 def _clean_time(t: float) -> float:
