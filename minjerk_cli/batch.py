@@ -17,6 +17,7 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -390,7 +391,9 @@ def _check_request(files: Any, out: Any, jobs: Any, load: Any, write_options: An
     """Refuse what cannot be a batch before any member runs; the files as paths and the base folder."""
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError(f"jobs: expected a whole number of processes >= 1, got {jobs!r}", keyword="jobs")
-    if jobs > 1 and multiprocessing.parent_process() is not None:
+    # a worker runs the user's script again as __mp_main__ (beside its own __main__) to start
+    importing_main = sys.modules.get("__mp_main__", sys.modules.get("__main__")) is not sys.modules.get("__main__")
+    if jobs > 1 and (multiprocessing.parent_process() is not None or importing_main):
         raise InputError("jobs: plan_many with worker processes was called while a worker imported the script; "
                          "put the call under `if __name__ == \"__main__\":`", keyword="jobs")
     if isinstance(files, (str, os.PathLike)):
