@@ -263,6 +263,24 @@ def mp_reference(knot_index, values, dps: int | None = None) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------
+# bit-exact comparison (the CSV writer and reader tests)
+
+
+def bits(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+def assert_same_bits(got, want):
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.shape == want.shape
+    assert np.array_equal(bits(got), bits(want)), np.argwhere(bits(got) != bits(want))[:5]
+
+
+def joints_of(n: int) -> tuple[str, ...]:
+    return tuple(f"j{i + 1}" for i in range(n))
+
+
+# ---------------------------------------------------------------------------
 # files and the command line
 
 
@@ -294,3 +312,17 @@ def run_minjerk(args, cwd, timeout: float = 120.0) -> subprocess.CompletedProces
 def minjerk():
     """The CLI runner: minjerk(args, cwd) -> CompletedProcess."""
     return run_minjerk
+
+
+@pytest.fixture
+def traj_csv(tmp_path) -> Path:
+    """PUMA's exact plan as a trajectory CSV (``minjerk plan --solver exact --out -``, in-process)."""
+    from typer.testing import CliRunner
+
+    from minjerk_cli.cli import app
+
+    r = CliRunner().invoke(app, ["plan", str(PUMA), "--solver", "exact", "--out", "-", "-q"])
+    assert r.exit_code == 0, r.stderr
+    path = tmp_path / "puma.csv"
+    path.write_text(r.stdout, encoding="utf-8")
+    return path

@@ -203,3 +203,25 @@ def test_the_checker_sees_what_it_must():
     assert resolve("minjerk_cli.model.knots", node) == ["minjerk_cli.api.planner"]
     tree = ast.parse("from minjerk_cli.io import yaml\n")
     assert resolve("minjerk_cli.io.moveit", tree.body[0]) == ["minjerk_cli.io.yaml"]
+
+
+#: What a command module may import from the library directly; everything else goes through ``cli/lib.py``.
+CLI_DIRECT = ("minjerk_cli.errors", "minjerk_cli.messages", "minjerk_cli.solvers", "minjerk_cli.output.tables",
+              "minjerk_cli.cli", FACADE)
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if m.startswith("minjerk_cli.cli.")])
+def test_the_command_line_reaches_the_library_through_its_table(module):
+    direct = [dep for dep, _, _ in imports(module)
+              if not any(dep == p or dep.startswith(p + ".") for p in CLI_DIRECT)]
+    assert not direct, f"{module} imports {direct}: reach them through minjerk_cli.cli.lib"
+
+
+def test_every_name_of_the_command_lines_table_exists():
+    import importlib
+
+    from minjerk_cli.cli import lib
+
+    for name, where in lib.WHERE.items():
+        assert layer_of(where) < layer_of("minjerk_cli.cli.lib"), where
+        assert hasattr(importlib.import_module(where), name), f"{where} has no {name}"

@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import lib
+import minjerk_cli.cli.lib as lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import EXIT_FAILED, JointLimitsOption, UrdfOption, handle_errors, read_trajectory_input
 from minjerk_cli.errors import InputError

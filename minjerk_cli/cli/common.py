@@ -21,7 +21,7 @@ from typing import Annotated, Any, Optional
 import typer
 from typer.exceptions import TyperException
 
-from minjerk_cli.cli import lib
+import minjerk_cli.cli.lib as lib
 from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError
 from minjerk_cli.output.tables import check_finite, printable, to_csv, to_markdown
 from minjerk_cli.output.tables import compact as fmt

@@ -15,7 +15,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from minjerk_cli.cli import lib
+import minjerk_cli.cli.lib as lib
 from minjerk_cli.cli.app import app
 from minjerk_cli.cli.common import (
     EXIT_FAILED,

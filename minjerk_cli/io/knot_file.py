@@ -112,7 +112,7 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
         if named is None:
             raise
         key = next(k for k in outside if described[k] == named)
-        raise InputError.at(source, key, f"{brief(str(named))} is not a usable {key.replace('_', ' ')} file (it is "
+        raise InputError.at(source, key, f"{brief(doc[key], 40)} is not a usable {key.replace('_', ' ')} file (it is "
                             f"outside the knot file's folder, so its contents are not quoted; give it as the {key} "
                             "argument to see why)", keyword=key) from None
 

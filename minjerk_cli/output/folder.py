@@ -189,11 +189,14 @@ class OutputFolder:
         self._lock()
         try:
             self._remove_leftovers()
+            made = None
             try:
                 made = tempfile.mkdtemp(prefix=f".{self._name}.staging-{os.getpid()}-", dir=self._home)
                 # the mark that lets a later run tell a killed run's staging from a folder of the user's
                 (Path(made) / STAGING_MARK).write_bytes(STAGING_SIGNATURE)
             except OSError as exc:
+                if made is not None:
+                    shutil.rmtree(made, ignore_errors=True)  # ours, and unmarked: no later run would remove it
                 raise OutputError.from_os(self.target, exc, "cannot create a staging folder") from exc
             self._staging = self._staging_name = self._home / os.path.basename(made)
         except BaseException:

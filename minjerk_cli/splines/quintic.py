@@ -49,8 +49,19 @@ class QuinticSpline:
             return [(1, np.asarray(state[0], dtype=float)), (2, np.asarray(state[1], dtype=float))]
 
         self.breakpoints = np.asarray(times, dtype=float)
+        self.values = values
         self.spline = make_interp_spline(self.breakpoints, values, k=5, bc_type=(ends(start), ends(end)))
 
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
-        """The ``nu``-th derivative at times ``t`` [s]: shape (len(t), K) [units/s^nu]."""
-        return self.spline(np.asarray(t, dtype=float), nu)
+        """The ``nu``-th derivative at times ``t`` [s]: shape (len(t), K) [units/s^nu].
+
+        At a knot time the position is the knot value bit for bit (the spline meets it to rounding).
+        """
+        t = np.asarray(t, dtype=float)
+        out = self.spline(t, nu)
+        if nu == 0 and t.ndim == 1 and t.size:
+            at = np.searchsorted(self.breakpoints, t).clip(0, self.breakpoints.size - 1)
+            hit = self.breakpoints[at] == t
+            if hit.any():
+                out[hit] = self.values[at[hit]]
+        return out

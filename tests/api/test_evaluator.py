@@ -66,7 +66,7 @@ def test_a_method_without_polynomials_has_no_spline():
     traj = mj.plan(mj.load_knots(PUMA), "trig")
     assert traj(3.0).shape == (6,)
     with pytest.raises(mj.InputError, match="the trig method has no piecewise-polynomial form"):
-        traj.spline
+        traj.spline  # noqa: B018
 
 
 def test_the_first_sample_is_the_start_knot_bit_for_bit():

@@ -60,6 +60,7 @@ def knot_file(tmp_path: Path, name: str = "k.yaml", **extra: str) -> Path:
 # inputs that are not regular files: refused at once, never read
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["knot file", "--urdf", "urdf: in the knot file"])
 def test_a_named_pipe_as_an_input_is_refused_within_seconds(tmp_path, where):
     fifo = tmp_path / "pipe.yaml"
@@ -74,6 +75,7 @@ def test_a_named_pipe_as_an_input_is_refused_within_seconds(tmp_path, where):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_named_pipe_in_a_parallel_batch_fails_alone(tmp_path):
     inputs = tmp_path / "in"
     inputs.mkdir()
@@ -216,13 +218,24 @@ def test_every_error_is_short_whatever_it_quotes():
 
 
 @pytest.mark.parametrize("named", ["/etc/passwd", "../outside.urdf"])
-def test_a_knot_file_cannot_name_files_outside_its_folder(tmp_path, named):
-    (tmp_path / "outside.urdf").write_text("<robot/>")
+def test_a_knot_file_cannot_quote_files_outside_its_folder(tmp_path, named):
+    (tmp_path / "outside.urdf").write_text('<robot><joint name="j1" type="revolute"><limit lower="secret" '
+                                           'upper="1"/></joint></robot>')
     inner = tmp_path / "inner"
     inner.mkdir()
     path = knot_file(inner, urdf=named)
-    one_line(invoke(["plan", path, "--out", tmp_path / "o", "-q"]), 2,
-             r"k\.yaml: urdf: must name a file in the knot file's folder or below it.* \(option --urdf\)$")
+    message = one_line(invoke(["plan", path, "--out", tmp_path / "o", "-q"]), 2,
+                       r"k\.yaml: urdf: .* is not a usable urdf file \(it is outside the knot file's folder, so its "
+                       r"contents are not quoted")
+    assert "secret" not in message and "root:" not in message
+
+
+def test_a_description_outside_the_knot_files_folder_is_read(tmp_path):
+    shutil.copy(ROOT / "sample_knots" / "puma560.urdf", tmp_path / "robot.urdf")
+    inner = tmp_path / "inner"
+    inner.mkdir()
+    path = knot_file(inner, urdf="../robot.urdf")
+    assert mj.load_knots(path).limit_sources["j1"]["velocity"].endswith("robot.urdf")
 
 
 def test_a_pipe_in_a_folder_batch_is_a_failed_member_not_skipped(tmp_path):

@@ -193,6 +193,7 @@ def puma_reference():
     return get
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("h", PUMA_PERIODS)
 def test_puma_matches_high_precision_reference(h, puma_exact, puma_reference):
     table, got = puma_exact(h)

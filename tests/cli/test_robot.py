@@ -99,6 +99,7 @@ def network_puma(work) -> tuple[Path, dict]:
 # minjerk check
 
 
+@pytest.mark.slow
 def test_check_passes_with_exit_0(exact_puma, work):
     out, _ = exact_puma
     csv_path = out / "trajectory.csv"
@@ -110,6 +111,7 @@ def test_check_passes_with_exit_0(exact_puma, work):
     assert r.returncode == 0 and r.stdout == "" and r.stderr == ""
 
 
+@pytest.mark.slow
 def test_check_failures_exit_1_one_line_each(exact_puma, work):
     out, report = exact_puma
     csv_path = out / "trajectory.csv"
@@ -150,6 +152,7 @@ def bad_csvs(exact_puma, work) -> dict[str, Path]:
     return {"missing": missing, "uneven": uneven, "good": out / "trajectory.csv"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case, pattern", [
     ("no file", r"nope\.csv: file not found"),
     ("no criterion", r"give at least one criterion"),
@@ -170,6 +173,7 @@ def test_check_bad_input_exits_2(case, pattern, bad_csvs, work):
     assert_input_error(run_minjerk(["check", *args], work), pattern)
 
 
+@pytest.mark.slow
 def test_check_in_a_shell_pipeline(work):
     k = shlex.quote(str(PUMA))
     ok = shell(f"{MINJERK} plan {k} --solver exact --out - -q | {MINJERK} check - --knots {k} --max-knot-error 0.5",
@@ -209,6 +213,7 @@ def assert_same_figures(mine: dict, theirs: dict) -> None:
         assert mine[key] == theirs[key], key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["exact", "network"])
 def test_report_agrees_with_plans_own_report(which, exact_puma, network_puma, work):
     out, report = exact_puma if which == "exact" else network_puma
@@ -226,6 +231,7 @@ def test_report_agrees_with_plans_own_report(which, exact_puma, network_puma, wo
 # --fit-duration
 
 
+@pytest.mark.slow
 def test_fit_duration_meets_every_limit_and_one_step_shorter_does_not(work):
     report = plan(work, LIMITS, work / "fit", "--solver", "exact", "--fit-duration")
     fit = report["fit_duration"]
@@ -260,6 +266,7 @@ def test_fit_duration_meets_every_limit_and_one_step_shorter_does_not(work):
 # batches
 
 
+@pytest.mark.slow
 def test_batch_with_a_bad_file_in_a_process_pool(work):
     folder = work / "batch_in"
     folder.mkdir()
@@ -318,6 +325,7 @@ def assert_ros_matches_csv(folder: Path, derivatives: bool = False, scale: float
     return doc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("extra", [[], ["--output-period", "0.01"]], ids=["planned", "period-0.01"])
 def test_ros_yaml_round_trips(extra, work):
     out = work / f"ros{len(extra)}"
@@ -328,6 +336,7 @@ def test_ros_yaml_round_trips(extra, work):
     assert doc["header"]["frame_id"] == ""
 
 
+@pytest.mark.slow
 def test_ros_yaml_quotes_joint_names(work):
     knots = work / "quoted.yaml"
     knots.write_text("units: rad\njoints: [\"it's\", 'a: b', 'c]']\nsample_period: 0.1\nduration: 1.0\n"
@@ -338,6 +347,7 @@ def test_ros_yaml_quotes_joint_names(work):
     assert doc["joint_names"] == ["it's", "a: b", "c]"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, why", [("a, b", "contains ','"), ("Time", "cannot be a joint name"),
                                        ('a"b', "contains '\"'")])
 def test_joint_names_that_would_break_outputs_are_refused(work, name, why):
@@ -349,6 +359,7 @@ def test_joint_names_that_would_break_outputs_are_refused(work, name, why):
     assert not (work / "badname_out").exists()
 
 
+@pytest.mark.slow
 def test_ros_yaml_to_stdout(work):
     r = run_minjerk(["plan", PUMA, "--solver", "exact", "--format", "ros", "--out", "-", "-q"], work)
     assert r.returncode == 0, r.stderr
@@ -369,6 +380,7 @@ def planned_01(work, exact_puma) -> dict[str, tuple[Path, dict]]:
     return runs
 
 
+@pytest.mark.slow
 def test_output_period_rows_and_method(planned_01):
     for solver, (out, report) in planned_01.items():
         times, values, _ = read_csv(out / "trajectory.csv")
@@ -383,6 +395,7 @@ def test_output_period_rows_and_method(planned_01):
         assert report["samples"] == 71  # the plan itself stays on the h grid
 
 
+@pytest.mark.slow
 def test_output_period_keeps_the_planned_samples(planned_01, work):
     table = load_knots(PUMA)
     for solver in ("exact", "quintic"):
@@ -398,6 +411,7 @@ def test_output_period_keeps_the_planned_samples(planned_01, work):
             np.testing.assert_allclose(fine, want, rtol=0, atol=1e-12 * np.abs(table.values).max())
 
 
+@pytest.mark.slow
 def test_output_period_that_does_not_divide_exits_2_with_usable_durations(work):
     """The controller period is fixed: the hint is durations that are whole numbers of it (knots on the grid)."""
     out = work / "bad_period"
@@ -412,6 +426,7 @@ def test_output_period_that_does_not_divide_exits_2_with_usable_durations(work):
         assert report["output"]["samples"] == round(count) + 1
 
 
+@pytest.mark.slow
 def test_resample_command_matches_the_library(exact_puma, work):
     out, _ = exact_puma
     r = run_minjerk(["resample", out / "trajectory.csv", "--period", "0.1"], work)
@@ -456,6 +471,7 @@ def expected_violations(times, col, limits: dict) -> dict:
     return want
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["own duration", "duration 10", "tight position"])
 def test_report_lists_every_limit_violation(variant, work):
     knots, extra = LIMITS, []

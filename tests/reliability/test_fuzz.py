@@ -17,7 +17,7 @@ must keep the contract:
 
 The default profile runs in well under a minute.  The long one::
 
-    HYPOTHESIS_PROFILE=fuzz-long python -m pytest tests/test_fuzz.py
+    HYPOTHESIS_PROFILE=fuzz-long python -m pytest tests/reliability/test_fuzz.py
 
 The profile is applied to these tests only (never loaded globally), so the
 other property tests keep their own settings.
@@ -376,6 +376,7 @@ def trajectory_csv(draw) -> bytes:
 # the fuzz tests
 
 
+@pytest.mark.slow
 @FUZZ
 @given(knot=knot_file(), sets=set_options(), solver=st.sampled_from(["quintic", "exact", "trig", "soft", "tolerance"]),
        extra=st.lists(st.sampled_from([["--derivatives"], ["--format", "ros"], ["--sample-period", "0.05"],
@@ -394,6 +395,7 @@ def test_fuzz_plan(knot, sets, solver, extra, to_stdout):
                 stdout_kind="csv" if to_stdout and "ros" not in options else None)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(config=config_file(), sets=set_options())
 def test_fuzz_config_and_set(config, sets):
@@ -405,6 +407,7 @@ def test_fuzz_config_and_set(config, sets):
                 [out])
 
 
+@pytest.mark.slow
 @FUZZ
 @given(traj=trajectory_csv(), stdin=st.booleans(),
        command=st.sampled_from(["report", "report-json", "report-out", "check", "check-limits", "resample",
@@ -429,6 +432,7 @@ def test_fuzz_trajectory_readers(traj, stdin, command):
             pass  # a failed criterion: FAIL lines on stdout, checked above for tracebacks
 
 
+@pytest.mark.slow
 @FUZZ
 @given(knot=knot_file(), fmt=st.sampled_from(["table", "csv", "json", "markdown"]), with_out=st.booleans(),
        quintic=st.booleans())
@@ -444,6 +448,7 @@ def test_fuzz_compare(knot, fmt, with_out, quintic):
         box.run(args, [out], stdout_kind=fmt)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(knot=knot_file(), fmt=st.sampled_from(["table", "csv", "json", "markdown"]),
        values=st.one_of(st.sampled_from(["1,2", "0.5:1.5:0.5", "1e300,1", "-1", "nan", "1:2", "1:2:0", "", "1," * 5]),
@@ -460,6 +465,7 @@ def test_fuzz_sweep(knot, fmt, values, key):
         box.run(args, [out], stdout_kind=fmt)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(knots=st.lists(knot_file().filter(lambda k: k[0] != ".csv"), min_size=2, max_size=3),  # no per-file h
        jobs=st.sampled_from(["1", "2"]))
@@ -484,6 +490,7 @@ def _child(args: list, cwd: Path, stdin: bytes | None) -> subprocess.CompletedPr
                                        p.stderr.decode("utf-8", "replace"))
 
 
+@pytest.mark.slow
 @FEW
 @given(knot=knot_file(), traj=trajectory_csv())
 def test_fuzz_real_processes(knot, traj):

@@ -10,6 +10,7 @@ import yaml
 from conftest import PUMA, SAMPLE_KNOTS
 
 
+@pytest.mark.slow
 def test_output_path_under_a_file_is_one_line_exit_2(minjerk, tmp_path):
     blocker = tmp_path / "afile"
     blocker.write_text("x")
@@ -22,6 +23,7 @@ def test_output_path_under_a_file_is_one_line_exit_2(minjerk, tmp_path):
         assert r.stderr.startswith("minjerk: error: ")
 
 
+@pytest.mark.slow
 def test_report_out_into_a_folder_is_exit_2(minjerk, tmp_path):
     csv = tmp_path / "t.csv"
     assert minjerk(["plan", PUMA, "--solver", "exact", "--out", "-", "-q"], tmp_path).returncode == 0
@@ -31,6 +33,7 @@ def test_report_out_into_a_folder_is_exit_2(minjerk, tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 def test_values_that_would_overflow_are_refused(minjerk, tmp_path):
     knots = tmp_path / "huge.yaml"
     knots.write_text(yaml.safe_dump({"joints": ["a"], "sample_period": 0.1, "duration": 2.0,
@@ -41,6 +44,7 @@ def test_values_that_would_overflow_are_refused(minjerk, tmp_path):
         assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment, message", [
     ("annealing.seed=-1", "annealing.seed: must be >= 0"),
     ("annealing.restarts=1000000000", "annealing.restarts: must be <= 1000"),
@@ -52,11 +56,13 @@ def test_config_bounds(minjerk, tmp_path, assignment, message):
     assert r.returncode == 2 and message in r.stderr and not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_tolerance_with_a_solver_that_ignores_it_is_refused(minjerk, tmp_path):
     r = minjerk(["plan", PUMA, "--solver", "exact", "--tolerance", "5", "--out", tmp_path / "o"], tmp_path)
     assert r.returncode == 2 and "does not use tolerance bands" in r.stderr
 
 
+@pytest.mark.slow
 def test_stale_outputs_of_an_earlier_run_are_removed(minjerk, tmp_path):
     out = tmp_path / "o"
     assert minjerk(["plan", PUMA, "--solver", "network", "--out", out, "--format", "ros"], tmp_path).returncode == 0
@@ -65,6 +71,7 @@ def test_stale_outputs_of_an_earlier_run_are_removed(minjerk, tmp_path):
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["report.json", "trajectory.csv"]
 
 
+@pytest.mark.slow
 def test_network_output_at_controller_rate_is_rest_to_rest(minjerk, tmp_path):
     out = tmp_path / "o"
     assert minjerk(["plan", PUMA, "--solver", "network", "--output-period", "0.05", "--out", out, "--no-plots",
@@ -76,6 +83,7 @@ def test_network_output_at_controller_rate_is_rest_to_rest(minjerk, tmp_path):
     np.testing.assert_allclose(velocity[[0, -1]], 0.0, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_output_grid_limits_are_reported_and_fitted(minjerk, tmp_path):
     knots = SAMPLE_KNOTS / "pick_place_limits.yaml"
     out = tmp_path / "o"
@@ -93,6 +101,7 @@ def test_output_grid_limits_are_reported_and_fitted(minjerk, tmp_path):
     assert check.returncode == 0, check.stdout + check.stderr
 
 
+@pytest.mark.slow
 def test_report_against_a_csv_knot_table_without_times(minjerk, tmp_path):
     knots = tmp_path / "k.csv"
     knots.write_text("a,b\n0,0\n10,-5\n20,5\n")
@@ -105,6 +114,7 @@ def test_report_against_a_csv_knot_table_without_times(minjerk, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+@pytest.mark.slow
 def test_resample_needs_a_joint_column(minjerk, tmp_path):
     traj = tmp_path / "t.csv"
     traj.write_text("time\n" + "".join(f"{0.1 * k:g}\n" for k in range(10)))
@@ -112,6 +122,7 @@ def test_resample_needs_a_joint_column(minjerk, tmp_path):
     assert r.returncode == 2 and "no joint columns" in r.stderr
 
 
+@pytest.mark.slow
 def test_resample_keeps_a_joint_named_like_a_derivative(minjerk, tmp_path):
     traj = tmp_path / "t.csv"
     t = np.linspace(0, 1, 11)
@@ -122,12 +133,14 @@ def test_resample_keeps_a_joint_named_like_a_derivative(minjerk, tmp_path):
     assert r.stdout.splitlines()[0] == "time,a,a_velocity"
 
 
+@pytest.mark.slow
 def test_batch_names_the_file_and_keeps_duplicate_folders_apart(minjerk, tmp_path):
     r = minjerk(["plan", PUMA, PUMA, "--solver", "exact", "--no-plots", "--out", tmp_path / "b", "-q"], tmp_path)
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "b").iterdir()) == ["puma560_yaml", "puma560_yaml_2"]
 
 
+@pytest.mark.slow
 def test_fit_duration_writes_the_retimed_knots_its_trajectory_passes(minjerk, tmp_path):
     out = tmp_path / "o"
     knots = SAMPLE_KNOTS / "pick_place_limits.yaml"
@@ -157,6 +170,7 @@ def test_knots_yaml_round_trips(tmp_path):
                 np.testing.assert_array_equal(getattr(back.limits, key), getattr(table.limits, key))
 
 
+@pytest.mark.slow
 def test_report_refuses_times_that_do_not_increase(minjerk, tmp_path):
     traj = tmp_path / "t.csv"
     traj.write_text("time,j1\n0,0\n0.5,1\n0.5,2\n1.0,3\n")

@@ -224,10 +224,15 @@ def sweep_case(n1, k, seed, quantum):
     return np.round(s / quantum) * quantum
 
 
+#: The long grids take most of a second each: the quick loop (-m "not slow") leaves them out.
+LONG = pytest.mark.slow
+
+
 @pytest.mark.parametrize("n1, k, quantum, rest", [
     (71, 6, 1e-9, True), (6, 1, 1e-9, True), (7, 3, 1e-9, False),
-    (40_003, 6, 1e-9, True), (40_003, 6, 0.5, True), (40_003, 6, 1e-9, False),
-    (20_001, 1, 1e-9, True), (9_001, 7, 0.25, True), (30_001, 5, 1e-12, False),
+    pytest.param(40_003, 6, 1e-9, True, marks=LONG), pytest.param(40_003, 6, 0.5, True, marks=LONG),
+    pytest.param(40_003, 6, 1e-9, False, marks=LONG),
+    (20_001, 1, 1e-9, True), (9_001, 7, 0.25, True), pytest.param(30_001, 5, 1e-12, False, marks=LONG),
     (300, 700, 1e-9, True), (1_001, 900, 2.0, True),  # column blocks: more joints than a tile spans
     # the shortest grid moving at its ends has no sixth differences, whatever the tiling
     (6, 73, 1e-9, False), (6, 513, 1e-9, False), (6, 6, 1e-9, False), (7, 1, 1e-9, False),

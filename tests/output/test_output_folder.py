@@ -40,8 +40,9 @@ from minjerk_cli.output.folder import (
     publish_single,
     safe_folder_name,
 )
+from minjerk_cli.output.lock import SIGNATURE
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 # ---------------------------------------------------------------------------
@@ -369,6 +370,7 @@ STEMS = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(stem=STEMS)
 def test_safe_folder_name_is_one_component_inside_base(tmp_path_factory, stem):
@@ -565,7 +567,7 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     unmarked = tmp_path / ".puma.staging-999999998-user_dir"  # named like one, not made by minjerk
     unmarked.mkdir()
     (unmarked / "thesis.tex").write_text("mine")
-    (tmp_path / ".puma.lock").write_text("")
+    (tmp_path / ".puma.lock").write_bytes(SIGNATURE)  # a killed run's lock
     (target / ".trajectory.csv.k3j_x9z0.tmp").write_text("half")
     (target / ".notes").write_text("mine")
     other = tmp_path / ".puma.staging-1-x.staging-2-abcdefgh"  # belongs to a folder named "puma.staging-1-x"
@@ -622,6 +624,7 @@ def test_sigint_cleans_up_on_the_way_out(tmp_path, child):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["child.py", "puma"]
 
 
+@pytest.mark.slow
 def test_second_run_is_refused_while_the_first_writes(tmp_path, child):
     target = tmp_path / "minjerk-out" / "puma"
     release = tmp_path / "release"

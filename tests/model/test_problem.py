@@ -6,8 +6,6 @@ import numpy as np
 import pytest
 from conftest import PUMA, make_problem, ref_stencil, ref_stencil_matrix
 
-from minjerk_cli.api import planner as api_module
-from minjerk_cli.errors import NumericalError
 from minjerk_cli.io.knot_file import load_knots
 from minjerk_cli.model.problem import Problem, jerk_stencil
 
@@ -177,33 +175,3 @@ def test_puma_problem_shape():
     np.testing.assert_array_equal(p.knot_index, np.arange(8) * 10)
     assert p.constraint_index.size == 8 + 2  # L + 2 constraints, 81 neurons = 71 + 10
     assert p.n + 1 + p.constraint_index.size == 81
-
-
-# ---------------------------------------------------------------------------
-# the memory estimate
-
-
-def test_too_large_problem_refused_before_allocating(monkeypatch):
-    """The host-resource policy lives at the planning entry point, not in Problem."""
-    monkeypatch.setattr(api_module, "available_memory", lambda: 1 << 20)  # 1 MiB
-    api_module.plan(load_knots(PUMA), "exact")  # 71 samples x 6 joints fit
-    with pytest.raises(NumericalError, match=r"puma560\.yaml: sample_period: h = 0\.001 s gives 35,001 samples x 6"):
-        api_module.plan(load_knots(PUMA, sample_period=0.001), "exact")
-
-
-def test_absurd_sample_period_refused():
-    with pytest.raises(NumericalError, match=r"sample_period: .*GiB of working memory"):
-        api_module.plan(load_knots(PUMA, sample_period=1e-9), "exact")
-
-
-def test_memory_refusal_honours_the_process_limit(monkeypatch):
-    """Under RLIMIT_AS (ulimit -v) the room is what the limit leaves, not the machine's free memory."""
-    from minjerk_cli import resources
-
-    monkeypatch.setattr(resources, "_meminfo_available", lambda: 64 << 30)
-    monkeypatch.setattr(resources, "_cgroup_room", lambda: None)
-    monkeypatch.setattr(resources, "_rlimit_room", lambda: 1 << 20)
-    assert resources.available_memory() == 1 << 20
-    monkeypatch.setattr(resources, "_rlimit_room", lambda: None)
-    monkeypatch.setattr(resources, "_cgroup_room", lambda: 2 << 20)
-    assert resources.available_memory() == 2 << 20

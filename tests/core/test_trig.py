@@ -20,7 +20,7 @@ from minjerk_cli.model.problem import Problem
 from minjerk_cli.splines.quintic import QuinticSpline
 from minjerk_cli.splines.trig import DEFAULT_FOURTH, DEFAULT_TAU_END, TrigSpline, end_matrix_condition, segment_maps
 
-PUMA = Path(__file__).resolve().parents[1] / "sample_knots" / "puma560.yaml"
+PUMA = Path(__file__).resolve().parents[2] / "sample_knots" / "puma560.yaml"
 #: Simon (1993) Table 2, "minimum jerk trigonometric" column (reference/simon1993.yaml).
 TABLE2_TRIG = np.array([127.0, 44.0, 558.0, 765.0, 252.0, 38.0])
 #: Every basis variant at a well-conditioned tau_end; the default first.
@@ -151,6 +151,7 @@ def test_snap_is_not_continuous(puma):
     assert np.max(np.abs(jump)) > 1e-3 * np.max(derivative_scale(s, 4))
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(knot_tables())
 def test_random_tables_properties(table):

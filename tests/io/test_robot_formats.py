@@ -27,7 +27,7 @@ from minjerk_cli.io.units import from_si, si_scale
 from minjerk_cli.io.urdf import read_urdf
 from minjerk_cli.model.limits import DescribedJoint, JointLimits
 
-SAMPLES = Path(__file__).resolve().parents[1] / "sample_knots"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_knots"
 PUMA_URDF = SAMPLES / "puma560.urdf"
 PUMA_MOVEIT = SAMPLES / "puma560_joint_limits.yaml"
 PUMA_ROS = SAMPLES / "puma560_ros.yaml"

@@ -197,6 +197,7 @@ def test_network_system_is_eq24(which, puma, small):
         np.testing.assert_allclose(net.energy(*net.residuals(y, net.forcing)), ref.energy(y), rtol=1e-10)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["puma", "small"])
 @pytest.mark.parametrize("step_kind", ["paper", "near_limit"])
 def test_rk4_propagators_equal_plain_rk4(which, step_kind, puma, small):
@@ -260,6 +261,7 @@ def test_rk4_one_step_matrix_is_the_rk4_polynomial(small):
 # 2. the Lyapunov energy of Eq. (6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("start", ["trig", "random"])
 @pytest.mark.parametrize("step_kind", ["paper", "near_limit"])
 def test_energy_never_increases_along_plain_rk4(start, step_kind, puma):
@@ -395,6 +397,7 @@ def test_unstable_step_just_below_limit_is_accepted(puma, puma_result):
     assert np.isfinite(result.samples).all()
 
 
+@pytest.mark.slow
 def test_cli_refuses_unstable_step(tmp_path):
     out = tmp_path / "out"
     run = run_minjerk(["plan", PUMA, "--solver", "network", "--set", "network.step=1", "--out", out, "--quiet"],

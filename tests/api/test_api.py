@@ -60,6 +60,7 @@ def test_public_names_are_exactly_all():
         mj.plan_job  # noqa: B018
 
 
+@pytest.mark.slow
 def test_plan_exact_equals_the_cli_csv_to_the_last_bit(minjerk, tmp_path):
     traj = mj.plan(mj.load_knots(PUMA), method="exact")
     out = tmp_path / "o"
@@ -70,6 +71,7 @@ def test_plan_exact_equals_the_cli_csv_to_the_last_bit(minjerk, tmp_path):
     assert np.array_equal(data[:, 0], traj.times)
 
 
+@pytest.mark.slow
 def test_write_produces_the_folder_plan_writes(minjerk, tmp_path):
     traj = mj.plan(mj.load_knots(PUMA), method="exact", knots_file=str(PUMA))
     written = mj.write(traj, tmp_path / "lib", plots=False)
@@ -130,6 +132,7 @@ def test_knots_accept_arrays_and_give_defaults():
     assert k.knot_index.tolist() == [0, 3, 6]
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                   HealthCheck.function_scoped_fixture])
 @given(gaps=st.lists(st.integers(5, 40), min_size=1, max_size=6), joints=st.integers(1, 3),
@@ -292,7 +295,7 @@ def test_core_prints_nothing_and_matplotlib_only_in_plotting():
 def test_cli_package_has_no_import_cycle():
     """Command modules register on cli.app; cli/__init__ imports them, never the other way round."""
     for path in (PACKAGE / "cli").glob("*.py"):
-        if path.stem in ("__init__", "app"):
+        if path.stem in ("__init__", "app", "lib"):  # lib: the library's names, loaded on first use
             continue
         assert "minjerk_cli.cli.app" in imports_of(path) or path.stem == "common", path
         assert not any(m == "minjerk_cli.cli" or m.startswith("minjerk_cli.cli.__init__") for m in imports_of(path))

@@ -74,8 +74,9 @@ def test_quintic_discrete_cost_tends_to_its_continuous_cost():
     assert gaps[-1] < 2.5e-3
 
 
+@pytest.mark.slow
 def test_json_on_stdout_alone(minjerk, tmp_path):
-    run = minjerk(["compare", PUMA, "--trig", "--format", "json"], tmp_path)
+    run = minjerk(["compare", PUMA, "--trig", "--solver", "network", "--format", "json"], tmp_path)
     assert run.returncode == 0, run.stderr
     data = json.loads(run.stdout)
     assert data["solver"] == "network" and data["baseline"] == "trig"
@@ -85,6 +86,7 @@ def test_json_on_stdout_alone(minjerk, tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_out_writes_csv_json_and_overlays(minjerk, tmp_path):
     out = tmp_path / "cmp"
     run = minjerk(["compare", PUMA, "--trig", "--quintic", "--solver", "exact", "--out", out, "--format", "csv"], tmp_path)
@@ -97,6 +99,7 @@ def test_out_writes_csv_json_and_overlays(minjerk, tmp_path):
     assert (out / "compare.png").read_bytes().startswith(b"\x89PNG")
 
 
+@pytest.mark.slow
 def test_unknown_format_is_refused(minjerk, tmp_path):
     run = minjerk(["compare", PUMA, "--trig", "--format", "xml"], tmp_path)
     assert run.returncode == 2

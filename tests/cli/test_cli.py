@@ -255,12 +255,14 @@ def test_unknown_knot_file_type(write_file, tmp_path):
 # the real process: missing file, invalid YAML, oversize problem, unknown solver
 
 
+@pytest.mark.slow
 def test_missing_file_subprocess(minjerk, tmp_path):
     out = tmp_path / "out"
     r = minjerk(["plan", "no_such_knots.yaml", "--out", out], cwd=tmp_path)
     assert_input_error(r, r"^minjerk: error: no_such_knots\.yaml: file not found$", out)
 
 
+@pytest.mark.slow
 def test_invalid_yaml_subprocess(minjerk, write_file, tmp_path):
     write_file("broken.yaml", "joints: [a, b\nknots: : :\n")
     out = tmp_path / "out"
@@ -275,6 +277,7 @@ def test_invalid_yaml_control_character(write_file, tmp_path):
     assert_input_error(r, rf"{re.escape(str(path))}: invalid YAML: line \d+, column \d+: unacceptable character '\\x07'", out)
 
 
+@pytest.mark.slow
 def test_problem_too_large_for_memory_is_refused_before_allocating(minjerk, write_file, tmp_path):
     write_file("huge.yaml", knot_text(sample_period="1.0e-9", timing="duration: 1000.0"))
     out = tmp_path / "out"
@@ -304,6 +307,7 @@ def test_problem_too_large_uses_the_machines_memory(monkeypatch, tmp_path):
     assert suggested > 1e-5
 
 
+@pytest.mark.slow
 def test_unknown_solver_subprocess(minjerk, tmp_path):
     out = tmp_path / "out"
     r = minjerk(["plan", PUMA, "--solver", "bogus", "--out", out], cwd=tmp_path)
@@ -535,6 +539,7 @@ def exact_run(tmp_path_factory):
     return proc, out
 
 
+@pytest.mark.slow
 def test_exact_trajectory_csv(exact_run):
     _, out = exact_run
     head, data = read_csv(out / "trajectory.csv")
@@ -550,6 +555,7 @@ def test_exact_trajectory_csv(exact_run):
     np.testing.assert_array_equal(data[-3:, 1:], np.tile(knots[-1], (3, 1)))
 
 
+@pytest.mark.slow
 def test_exact_report_json(exact_run):
     _, out = exact_run
     report = json.loads((out / "report.json").read_text())
@@ -578,6 +584,7 @@ def test_exact_report_json(exact_run):
     assert report["joints"][0]["cost"] == pytest.approx(137.0321488978, rel=1e-8)
 
 
+@pytest.mark.slow
 def test_exact_plots(exact_run):
     _, out = exact_run
     for name in [f"joint_{j}.png" for j in JOINTS6] + ["overview.png"]:
@@ -587,6 +594,7 @@ def test_exact_plots(exact_run):
     assert not list(out.glob(".*.tmp")), "a temporary file was left behind"
 
 
+@pytest.mark.slow
 def test_exact_table_on_stdout(exact_run):
     proc, out = exact_run
     assert "exact solver" in proc.stdout and "71 samples" in proc.stdout
@@ -622,6 +630,7 @@ def test_no_plots_writes_no_png(tmp_path):
     assert sorted(p.name for p in out.rglob("*.png")) == []
 
 
+@pytest.mark.slow
 def test_out_dash_writes_only_csv_to_stdout(minjerk, exact_run, tmp_path):
     _, out = exact_run
     proc = minjerk(["plan", PUMA, "--solver", "exact", "--out", "-"], cwd=tmp_path)
@@ -655,6 +664,7 @@ def test_config_and_set_reach_the_report(write_file, tmp_path):
 # the network (default) solver and sweep
 
 
+@pytest.mark.slow
 def test_plan_network_solver(minjerk, tmp_path):
     out = tmp_path / "out"
     proc = minjerk(["plan", PUMA, "--solver", "network", "--out", out, "-q"], cwd=tmp_path)
@@ -668,6 +678,7 @@ def test_plan_network_solver(minjerk, tmp_path):
         assert j["knot_error_max"] < 1e-6
 
 
+@pytest.mark.slow
 def test_sweep_csv(minjerk, exact_run, tmp_path):
     _, exact_out = exact_run
     out = tmp_path / "out"
@@ -712,6 +723,7 @@ def test_sweep_bad_input(args, pattern, tmp_path):
     assert_input_error(r, "^minjerk: error: " + pattern, out)
 
 
+@pytest.mark.slow
 def test_sweep_non_numeric_key_subprocess(minjerk, tmp_path):
     out = tmp_path / "out"
     proc = minjerk(["sweep", PUMA, "--set-range", "network.integrator=rk4,stiff", "--out", out], cwd=tmp_path)

@@ -299,6 +299,7 @@ def test_time_jerk_weight_zero_is_least_jerk_within_the_uniform_duration(puma_ti
     np.testing.assert_allclose(out.times, free.times, atol=1e-4 * base)
 
 
+@pytest.mark.slow
 def test_time_jerk_trades_monotonically():
     runs = [retime(PUMA_TIMES, PUMA_VALUES, "time-jerk", weight=w, **LIMITS) for w in (0.0, 0.85, 0.95, 1.0)]
     durations = [r.duration for r in runs]

@@ -75,6 +75,7 @@ def random_table(seed: int, n_knots: int = 20, joints: int = 6, h: float = 0.001
     return mj.Knots(times=times, values=values, sample_period=h, limits=limits)
 
 
+@pytest.mark.slow
 def test_twenty_random_knots_retime_time_beats_uniform_scaling():
     table = random_table(0)
     fit = mj.plan(table, fit_duration=True)

@@ -140,6 +140,7 @@ def test_network_never_claims_convergence_it_has_not_reached(case):
     assert seen == {False, True}  # the short runs really stop short, the long one gets there
 
 
+@pytest.mark.slow
 def test_unconverged_plan_is_written_marked_and_exits_3(tmp_path):
     out = tmp_path / "o"
     r = invoke(["plan", PUMA, "--solver", "network", "--set", "network.max_time=5", "--out", out])
@@ -187,8 +188,8 @@ def with_states(tmp_path, name, start=None, end=None, times=(0, 1.0, 2.5), value
 def test_start_state_from_the_file_is_honoured(tmp_path):
     path = with_states(tmp_path, "k", start={"velocity": [30.0, -12.0], "acceleration": [5.0, 40.0]})
     traj = mj.plan(mj.load_knots(path))
-    np.testing.assert_allclose(traj(0.0, derivative=1)[0], [30.0, -12.0], atol=1e-9)
-    np.testing.assert_allclose(traj(0.0, derivative=2)[0], [5.0, 40.0], atol=1e-9)
+    np.testing.assert_allclose(traj(0.0, derivative=1), [30.0, -12.0], atol=1e-9)
+    np.testing.assert_allclose(traj(0.0, derivative=2), [5.0, 40.0], atol=1e-9)
     np.testing.assert_allclose(traj.derivatives["velocity"][0], [30.0, -12.0], atol=1e-9)
     np.testing.assert_allclose(traj(2.5, derivative=1)[0], [0.0, 0.0], atol=1e-9)  # end at rest
     # either key alone: the other is zero
@@ -199,12 +200,12 @@ def test_start_state_from_the_file_is_honoured(tmp_path):
 def test_two_chained_plans_join_c2(tmp_path):
     first = mj.plan(mj.load_knots(with_states(tmp_path, "a", end={"velocity": [20.0, -5.0],
                                                                     "acceleration": [-3.0, 7.0]})))
-    end_v, end_a = first(2.5, 1)[0], first(2.5, 2)[0]
+    end_v, end_a = first(2.5, 1), first(2.5, 2)
     second_path = with_states(tmp_path, "b", start={"velocity": end_v.tolist(), "acceleration": end_a.tolist()},
                               times=(0, 1.5, 3.0), values=(first.positions[-1].tolist(), (0, 0), (30, 30)))
     second = mj.plan(mj.load_knots(second_path))
     for order in range(3):
-        np.testing.assert_allclose(first(2.5, order)[0], second(0.0, order)[0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(first(2.5, order), second(0.0, order), rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("method", ["exact", "network", "trig", "soft"])

@@ -142,6 +142,7 @@ def test_plot_sweep_and_energy_write_pngs(tmp_path):
     png_size(path)
 
 
+@pytest.mark.slow
 def test_no_pyplot_and_no_matplotlib_until_used():
     code = textwrap.dedent("""
         import sys

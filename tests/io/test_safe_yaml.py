@@ -221,7 +221,8 @@ LIBYAML_DEPTH = "exceeded maximum nesting depth"
 def test_deep_nesting_is_one_line(parser, style):
     start = time.perf_counter()
     message = refusal(DEEP[style], "deep.yaml")
-    assert time.perf_counter() - start < 1.0
+    # a hang guard: about 1 ms with libyaml, 0.3-0.4 s for the pure-Python parser's flow list (idle machine)
+    assert time.perf_counter() - start < 5.0
     assert message.startswith("deep.yaml: invalid YAML: line ")
     # newer libyaml (PyYAML >= 6.0.4) stops flow nesting itself at 1000 levels, before our limit of 64
     assert message.endswith(f": nested deeper than {MAX_DEPTH} levels") or LIBYAML_DEPTH in message
@@ -447,6 +448,7 @@ def test_pure_python_fallback_gives_the_same_data(parser):
     assert load(text, "k.yaml") == yaml.load(text, Loader=yaml.SafeLoader)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not HAVE_LIBYAML, reason="PyYAML built without libyaml")
 def test_long_knot_file_as_fast_as_csafeloader():
     text = knot_file(5_000)
@@ -462,7 +464,9 @@ def test_long_knot_file_as_fast_as_csafeloader():
     ours, data = best(lambda: load(text, "k.yaml"))
     plain, reference = best(lambda: yaml.load(text, Loader=yaml.CSafeLoader))
     assert data == reference
-    assert ours < 1.5 * plain + 0.05, (ours, plain)
+    # measured on an idle machine: ours 0.17 s, plain 0.32 s (pure Python: 1.3 s); the bound leaves more than
+    # 5x room for a loaded machine and still fails a loader several times slower than libyaml's own
+    assert ours < 3.0 * plain + 0.1, (ours, plain)
 
 
 def test_import_is_light():
@@ -563,6 +567,7 @@ plain_data = st.recursive(
 )
 
 
+@pytest.mark.slow
 @given(plain_data, st.booleans())
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_plain_data_round_trips_through_safe_dump(data, flow):

@@ -52,6 +52,7 @@ def one_line_error(r, pattern, status=2):
 # ROS out, in SI units
 
 
+@pytest.mark.slow
 def test_ros_output_is_in_radians_for_a_table_in_degrees(tmp_path):
     out = tmp_path / "o"
     r = run(["plan", PUMA, "--format", "ros", "--derivatives", "--no-plots", "-q", "--out", out], tmp_path)
@@ -63,6 +64,7 @@ def test_ros_output_is_in_radians_for_a_table_in_degrees(tmp_path):
     np.testing.assert_allclose(t, data[:, 0], rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_ros_output_of_a_table_in_mm_is_in_metres(tmp_path):
     knots = tmp_path / "stage.yaml"
     knots.write_text(yaml.safe_dump({"units": "mm", "joints": ["x", "z"], "sample_period": 0.01, "duration": 1.0,
@@ -74,6 +76,7 @@ def test_ros_output_of_a_table_in_mm_is_in_metres(tmp_path):
     np.testing.assert_allclose(pos, csv_data(out / "trajectory.csv")[:, 1:] * 1e-3, rtol=1e-12, atol=0)
 
 
+@pytest.mark.slow
 def test_ros_output_of_unknown_units_needs_a_scale(tmp_path):
     knots = tmp_path / "counts.yaml"
     knots.write_text(yaml.safe_dump({"units": "encoder counts", "joints": ["a"], "sample_period": 0.01,
@@ -106,6 +109,7 @@ def ros_variant(tmp_path, ros1: bool, header: bool) -> object:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ros1, header", [(False, True), (True, True), (True, False)],
                          ids=["ros2", "ros1", "ros1-no-header"])
 def test_joint_trajectory_in_plans_like_the_knot_file(ros1, header, tmp_path):
@@ -120,6 +124,7 @@ def test_joint_trajectory_in_plans_like_the_knot_file(ros1, header, tmp_path):
     assert json.loads((out_ros / "report.json").read_text())["units"] == "rad"
 
 
+@pytest.mark.slow
 def test_joint_trajectory_needs_a_sample_period(tmp_path):
     out = tmp_path / "o"
     r = run(["plan", ROS_PUMA, "--out", out], tmp_path)
@@ -128,12 +133,14 @@ def test_joint_trajectory_needs_a_sample_period(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_joint_trajectory_off_the_grid_gets_the_grid_hint(tmp_path):
     r = run(["plan", ROS_PUMA, "--sample-period", "0.3", "--out", tmp_path / "o"], tmp_path)
     one_line_error(r, r"times\[1\]: knot 2 at t = 5 s is not on the sample grid of h = 0\.3 s \(16\.6667 samples\); "
                       r"use a multiple of h, e\.g\. 4\.8 or 5\.1$")
 
 
+@pytest.mark.slow
 def test_joint_trajectory_end_velocities_become_boundary_states(tmp_path):
     doc = yaml.safe_load(ROS_PUMA.read_text().split("\n---")[0])
     doc["points"][0]["velocities"] = [0.1, 0, 0, 0, 0, -0.2]
@@ -142,7 +149,7 @@ def test_joint_trajectory_end_velocities_become_boundary_states(tmp_path):
     import minjerk_cli as mj
 
     traj = mj.plan(mj.load_knots(path, sample_period=0.5))
-    np.testing.assert_allclose(traj(0.0, derivative=1)[0], [0.1, 0, 0, 0, 0, -0.2], atol=1e-9)
+    np.testing.assert_allclose(traj(0.0, derivative=1), [0.1, 0, 0, 0, 0, -0.2], atol=1e-9)
     r = run(["plan", path, "--sample-period", "0.5", "--solver", "exact", "--out", tmp_path / "o"], tmp_path)
     one_line_error(r, r"the exact method plans only rest-to-rest motions; methods that honour start and end states: "
                       r"quintic")
@@ -161,6 +168,7 @@ def limited(tmp_path_factory):
     return work, out, json.loads((out / "report.json").read_text())
 
 
+@pytest.mark.slow
 def test_urdf_limits_are_converted_to_the_table_units(limited):
     _, _, report = limited
     v = report["limits"]["j1"]["velocity"]
@@ -171,6 +179,7 @@ def test_urdf_limits_are_converted_to_the_table_units(limited):
     assert ("j3", "velocity") in broken
 
 
+@pytest.mark.slow
 def test_check_limits_fails_naming_joint_quantity_time_and_value(limited):
     work, out, report = limited
     r = run(["check", out / "trajectory.csv", "--knots", PUMA, "--urdf", URDF, "--limits"], work)
@@ -183,6 +192,7 @@ def test_check_limits_fails_naming_joint_quantity_time_and_value(limited):
     assert float(m.group(1)) == pytest.approx(j3["peak"], rel=0.02) and float(m.group(2)) == pytest.approx(j3["time"], abs=0.5)
 
 
+@pytest.mark.slow
 def test_fit_duration_meets_the_description_limits(limited):
     work, _, _ = limited
     out = work / "fit"
@@ -209,6 +219,7 @@ def test_knot_file_may_name_its_description_and_its_own_limits_win(tmp_path):
     assert table.limits.velocity[2] == pytest.approx(0.35 / DEG)
 
 
+@pytest.mark.slow
 def test_a_description_naming_none_of_the_joints_is_refused(tmp_path):
     other = tmp_path / "other.urdf"
     other.write_text(URDF.read_text().replace('name="j', 'name="axis'))
@@ -221,6 +232,7 @@ def test_a_description_naming_none_of_the_joints_is_refused(tmp_path):
 # files like any other file
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
 def test_every_output_file_has_the_mode_open_would_give(umask, mode, tmp_path):
     out, fit = tmp_path / "o", tmp_path / "fit"

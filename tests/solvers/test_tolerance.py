@@ -238,6 +238,7 @@ def test_tolerance_matches_the_enumerated_qp(case):
         assert abs(e["offset"]) == pytest.approx(tol[i, j], rel=1e-9)
 
 
+@pytest.mark.slow
 @SLOW
 @given(banded_tables(), st.lists(st.floats(0.0, 4.0), min_size=3, max_size=6))
 def test_tolerance_cost_does_not_increase_as_the_bands_grow(case, factors):
@@ -340,6 +341,7 @@ def test_tolerance_without_bands_is_an_input_error():
         run("tolerance", Problem.from_knots(puma()))
 
 
+@pytest.mark.slow
 def test_negative_tolerance_on_the_command_line_exits_2(minjerk, tmp_path):
     out = tmp_path / "out"
     r = minjerk(["plan", PUMA, "--solver", "tolerance", "--tolerance", "-1", "--no-plots", "--out", out], tmp_path)
@@ -516,6 +518,7 @@ def test_banded_quintic_puma_5_degrees_beats_the_trig_spline():
     assert got.info["knots_on_bound_count"] == len(got.info["knots_on_bound"]) > 0
 
 
+@pytest.mark.slow
 def test_banded_quintic_from_the_knot_file(minjerk, tmp_path):
     """``tolerance:`` in the file reaches --solver quintic through the CLI."""
     import json
@@ -630,6 +633,7 @@ def test_soft_keeps_the_rest_samples_exact():
                                    rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(banded_tables(max_knots=8))
 def test_soft_random_tables_are_monotone_in_the_weight(case):
