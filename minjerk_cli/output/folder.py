@@ -21,6 +21,7 @@ importable from here too, as is :data:`MANIFEST_NAME`.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
@@ -301,9 +302,14 @@ class OutputFolder:
                 continue
             for e in entries:
                 m = stale.match(e.name)
-                if m and e.is_dir(follow_symlinks=False) and _is_staging(e.path) \
-                        and (self._locked or not pid_alive(int(m["pid"]))):
+                if not (m and e.is_dir(follow_symlinks=False) and (self._locked or not pid_alive(int(m["pid"])))):
+                    continue
+                if _is_staging(e.path):
                     shutil.rmtree(e.path, ignore_errors=True)
+                else:
+                    # a run killed before it marked its staging folder left it empty; only an empty one goes
+                    with contextlib.suppress(OSError):
+                        os.rmdir(e.path)
         try:
             entries = list(os.scandir(self.target))
         except OSError:

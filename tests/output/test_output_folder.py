@@ -567,6 +567,8 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     unmarked = tmp_path / ".puma.staging-999999998-user_dir"  # named like one, not made by minjerk
     unmarked.mkdir()
     (unmarked / "thesis.tex").write_text("mine")
+    killed_early = tmp_path / ".puma.staging-999999997-abcdefgh"  # killed before its mark: empty
+    killed_early.mkdir()
     (tmp_path / ".puma.lock").write_bytes(SIGNATURE)  # a killed run's lock
     (target / ".trajectory.csv.k3j_x9z0.tmp").write_text("half")
     (target / ".notes").write_text("mine")
@@ -575,7 +577,7 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     write_set(target, PREVIOUS)
     assert not stale.exists() and not (target / ".trajectory.csv.k3j_x9z0.tmp").exists()
     assert (target / ".notes").exists() and other.exists()
-    assert (unmarked / "thesis.tex").read_text() == "mine"
+    assert (unmarked / "thesis.tex").read_text() == "mine" and not killed_early.exists()
     assert not (tmp_path / ".puma.lock").exists()
 
 
