@@ -47,8 +47,9 @@ def _check_ros_scale(ros_scale: float, source: str) -> float:
 def _unknown_units(units: str, source: str, direction: str) -> InputError:
     return InputError.at(
         source, "units",
-        f"{brief(units)} has no known {direction}; accepted: {ACCEPTED_UNITS}; for other units give "
-        "ros_scale, the factor from the table's units to ROS SI units",
+        # short, so that a long path before it cannot push the remedy out of the one line
+        f"{brief(units, 30)} has no known {direction} (deg, rad, m, mm and their spellings); give ros_scale, "
+        "the factor from the table's units to SI",
         keyword="ros_scale",
     )
 

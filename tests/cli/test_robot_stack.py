@@ -83,8 +83,8 @@ def test_ros_output_of_unknown_units_needs_a_scale(tmp_path):
                                      "duration": 1.0, "knots": [[0], [4096]]}))
     out = tmp_path / "o"
     r = run(["plan", knots, "--format", "ros", "--out", out], tmp_path)
-    one_line_error(r, r"units: 'encoder counts' has no known factor to SI; accepted: .*deg.*; for other units give "
-                      r"ros_scale.* \(option --ros-scale\)$")
+    one_line_error(r, r"units: 'encoder counts' has no known factor to SI \(deg, rad, m, mm and their spellings\); "
+                      r"give ros_scale.* \(option --ros-scale\)$")
     assert not out.exists()
     r = run(["plan", knots, "--format", "ros", "--ros-scale", "0.001", "--no-plots", "-q", "--out", out], tmp_path)
     assert r.returncode == 0, r.stderr

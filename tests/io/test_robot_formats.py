@@ -81,8 +81,8 @@ def test_si_scale_of_known_units(units, factor):
 
 @pytest.mark.parametrize("units", ["furlong", "", "   ", "counts"])
 def test_si_scale_refuses_unknown_units_and_suggests_ros_scale(units):
-    with pytest.raises(InputError, match=r"^knots\.yaml: units: .*has no known factor to SI; accepted: deg.*"
-                                         r"ros_scale, the factor") as exc:
+    with pytest.raises(InputError, match=r"^knots\.yaml: units: .*has no known factor to SI \(deg, rad, m, mm.*\); "
+                                         r"give ros_scale, the factor") as exc:
         si_scale(units, source="knots.yaml")
     assert repr(units) in one_line(exc)
 
