@@ -10,6 +10,7 @@ No printing, no command-line imports.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,12 +20,14 @@ from minjerk_cli.api.fit import fit_duration as fit
 from minjerk_cli.api.retiming import retime_with_info
 from minjerk_cli.core import metrics
 from minjerk_cli.core.resample import output_times, resample
+from minjerk_cli.core.snap import snap_nearest
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.io import config as config_module
+from minjerk_cli.model.grid import GRID_RTOL, seconds
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.score import Violation
-from minjerk_cli.model.trajectory import FitInfo, Trajectory
+from minjerk_cli.model.trajectory import FitInfo, SnapInfo, Trajectory
 from minjerk_cli.model.validate import number
 from minjerk_cli.resources import WORKING_ARRAYS, available_memory
 from minjerk_cli.solvers import get_solver, methods_with, require
@@ -37,7 +40,7 @@ DEFAULT_METHOD = "quintic"
 
 def _check_memory(knots: Knots, columns: int) -> None:
     """Refuse a problem this process cannot hold, before allocating it."""
-    n_samples = int(knots.knot_index[-1]) + 1
+    n_samples = int(knots.nearest_index[-1]) + 1
     need = n_samples * columns * 8 * WORKING_ARRAYS
     have = available_memory()
     if need > 0.8 * have:
@@ -86,7 +89,10 @@ def _batch_values(knots: Knots, values: Any) -> np.ndarray | None:
 def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
            progress: Callable | None, knots_file: str | None) -> Trajectory:
     spec = get_solver(method)
-    problem = Problem.from_knots(knots, values)
+    anywhere = spec.capabilities.continuous
+    if not anywhere and not knots.on_grid:
+        _refuse_off_grid(knots, method)
+    problem = Problem.from_knots(knots, values, anywhere=anywhere)
     _check_memory(knots, problem.n_joints)
     result = spec(problem, config, progress=progress)
     if not np.isfinite(result.samples).all():
@@ -99,9 +105,38 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
         derivatives = (metrics.continuous_derivatives(result.continuous, problem.times)
                        if result.continuous is not None else None)
         score = metrics.score(result, derivatives)
+    if not knots.on_grid:
+        score = _knot_errors_at_times(score, result)
     return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=derivatives,
                       config=config, knots_file=knots_file, batch=None if values is None else values.shape[0],
                       make_derivatives=lambda: _differences(result), continuous_methods=tuple(methods_with("continuous")))
+
+
+def _refuse_off_grid(knots: Knots, method: str) -> None:
+    """The discrete methods need every knot on a sample: say which is not and what would do."""
+    h = knots.sample_period
+    ratio = knots.times / h
+    off = np.abs(ratio - np.rint(ratio)) > GRID_RTOL * np.maximum(1.0, np.abs(ratio))
+    anywhere = ", ".join(methods_with("continuous"))
+    if not off.any():  # on the grid, but closer than the discrete problem allows
+        try:
+            knots.knot_index
+        except InputError as exc:
+            raise InputError(f"{exc}; or plan with a method that takes knots anywhere ({anywhere})",
+                             keyword="method") from None
+    j = int(np.argmax(off))
+    raise InputError(f"{knots.source}: times[{j}]: knot {j + 1} at t = {knots.times[j]:.9g} s is not on the h = {h:g} s "
+                     f"grid (nearest samples {seconds(np.floor(ratio[j]) * h):g}, {seconds(np.ceil(ratio[j]) * h):g}); "
+                     f"the {method} method needs its knots there: snap_times moves them, or {anywhere} take knots "
+                     "anywhere", keyword="snap_times")
+
+
+def _knot_errors_at_times(score, result):
+    """Knot errors of a continuous form measured at the knot times themselves (off the sample grid)."""
+    problem = result.problem
+    errors = np.asarray(result.continuous(problem.knots.times, 0)) - problem.values
+    return replace(score, knot_errors=errors, knot_error_rms=np.sqrt(np.mean(errors**2, axis=0)),
+                   knot_error_max=np.max(np.abs(errors), axis=0))
 
 
 def _differences(result) -> dict[str, np.ndarray]:
@@ -161,7 +196,7 @@ def _attach_output(traj: Trajectory, period: float, *, fitting: bool) -> None:
 def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, config: dict | str | Path | None = None,
          knot_tolerance: float | None = None, output_period: float | None = None, fit_duration: bool = False,
          retime: str | None = None, weight: float | None = None, progress: Callable[..., None] | None = None,
-         knots_file: str | None = None, **options: Any) -> Trajectory:
+         knots_file: str | None = None, snap_times: bool = False, **options: Any) -> Trajectory:
     """Plan a minimum-jerk trajectory through ``knots``.
 
     Parameters
@@ -169,9 +204,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     knots : Knots
         From :class:`~minjerk_cli.Knots` or :func:`~minjerk_cli.load_knots`.
     method : str
-        ``quintic`` (default: the continuous optimum), ``exact`` (the paper's
-        discrete problem), ``network`` (the paper's method), ``trig``,
-        ``tolerance`` or ``soft``.
+        ``quintic`` (default: the continuous optimum), ``exact``, ``network``, ``trig``, ``tolerance``, ``soft``.
     values : array_like, shape (B, L, J), optional
         Many tables on the knots' times, planned in one factorization;
         ``positions`` is then (B, N+1, J) and ``traj[b]`` is table b.
@@ -192,6 +225,8 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
         Called by methods that report progress (the network) with keywords.
     knots_file : str, optional
         Recorded in the report.
+    snap_times : bool
+        Move every knot to its nearest sample first (``traj.snapped``).
     **options
         Configuration keys as keywords: ``step=0.001``, ``restarts=3``,
         ``network_tolerance=1e-8``, ``exact_method="banded"`` (see
@@ -218,6 +253,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     ((71, 6), True)
     """
     knots = _checked_table(knots, method, knot_tolerance)
+    knots, snapped = _snapped(knots) if snap_times else (knots, None)
     cfg = config_module.from_options(config, options)
     batch = _batch_values(knots, values)
     output_period = _check_timing(knots, batch is not None, output_period, fit_duration, retime, weight)
@@ -234,7 +270,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
         return traj
 
     traj = _fitted(knots, make) if fit_duration else make(knots)
-    traj.retimed = retimed
+    traj.retimed, traj.snapped = retimed, snapped
     return traj
 
 
@@ -245,6 +281,11 @@ def _fitted(knots: Knots, make: Callable[[Knots], Trajectory]) -> Trajectory:
     traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,
                        tried=found.tried)
     return traj
+
+
+def _snapped(knots: Knots) -> tuple[Knots, SnapInfo]:
+    table, shifts = snap_nearest(knots)
+    return table, SnapInfo(shifts)
 
 
 def _checked_table(knots: Knots, method: str, knot_tolerance: float | None) -> Knots:
@@ -258,6 +299,12 @@ def _checked_table(knots: Knots, method: str, knot_tolerance: float | None) -> K
         knots = knots.with_tolerance(knot_tolerance)
     if not knots.at_rest:
         require(method, "boundary_states", f"{knots.source}: start/end")
+    if knots.states is not None and not get_solver(method).capabilities.waypoint_states:
+        if knots.states.required:
+            require(method, "waypoint_states", f"{knots.source}: states")
+        why = (f"{knots.source}: the interior points' velocities/accelerations are not used: the {method} method "
+               f"cannot meet them ({', '.join(methods_with('waypoint_states'))} can)")
+        knots = replace(knots, states=None, notes=knots.notes + (why,))
     return knots
 
 

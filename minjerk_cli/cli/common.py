@@ -55,6 +55,9 @@ OPTION_FOR = {
     "velocity_scale": "--velocity-scale",
     "acceleration_scale": "--acceleration-scale",
     "allow_unconverged": "--allow-unconverged",
+    "snap_times": "--snap-times",
+    "waypoint_states": "--waypoint-states",
+    "ros_points": "--ros-points",
 }
 
 
@@ -222,6 +225,11 @@ def nowrap(text: str) -> str:
 def warn(message: str) -> None:
     """One warning line on stderr, terminal-safe, the middle of a long one elided."""
     sys.stderr.write(f"minjerk: warning: {printable(message, MESSAGE_LIMIT)}\n")
+
+
+def note(message: str) -> None:
+    """One line on stderr about what a reader did (not a problem with the result), terminal-safe."""
+    sys.stderr.write(f"minjerk: note: {printable(message, MESSAGE_LIMIT)}\n")
 
 
 def controller_warnings(traj) -> list[str]:

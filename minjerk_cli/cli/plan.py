@@ -37,6 +37,7 @@ from minjerk_cli.cli.common import (
     handle_errors,
     metrics_table,
     network_progress,
+    note,
     nowrap,
     plan_options,
     warn,
@@ -46,6 +47,10 @@ from minjerk_cli.errors import InputError
 from minjerk_cli.output.tables import printable
 
 TRAJECTORY_FORMATS = ("csv", "ros")
+
+SnapTimesOption = Annotated[bool, typer.Option("--snap-times", help="Move every knot to its nearest sample first (the discrete methods need knots on the grid); the largest shift is reported.")]
+WaypointStatesOption = Annotated[Optional[str], typer.Option("--waypoint-states", metavar="keep|ignore", help="A ROS JointTrajectory's interior velocities/accelerations: meet them (keep; the default when every point gives them) or not (ignore).")]
+RosPointsOption = Annotated[str, typer.Option("--ros-points", metavar="samples|knots", help="With --format ros: one point per sample, or one per knot with exact velocities and accelerations (a quintic-interpolating controller plays back the plan exactly).")]
 
 
 @app.command("plan")
@@ -75,17 +80,24 @@ def plan_command(
     fmt_name: Annotated[str, typer.Option("--format", "-f", metavar="FORMAT", help="csv, or ros: also write trajectory.ros.yaml (trajectory_msgs/JointTrajectory).")] = "csv",
     jobs: Annotated[int, typer.Option("--jobs", "-j", metavar="N", min=1, help="Batch: plan this many files in parallel processes.")] = 1,
     allow_unconverged: Annotated[bool, typer.Option("--allow-unconverged", help="Exit 0 even when an iterative method (the network) stops before converging (its outputs are written and marked either way).")] = False,
+    snap_times: SnapTimesOption = False,
+    waypoint_states: WaypointStatesOption = None,
+    ros_points: RosPointsOption = "samples",
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     if fmt_name not in TRAJECTORY_FORMATS:
         raise InputError(f"--format {fmt_name!r}: expected one of {', '.join(TRAJECTORY_FORMATS)}")
+    if ros_points != "samples" and fmt_name != "ros":
+        raise InputError(f"--ros-points {ros_points}: the points of trajectory.ros.yaml; add --format ros")
     config = lib.load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
     load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits,
-                velocity_scale=velocity_scale, acceleration_scale=acceleration_scale, ros_scale=ros_scale)
-    write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale)
+                velocity_scale=velocity_scale, acceleration_scale=acceleration_scale, ros_scale=ros_scale,
+                waypoint_states=waypoint_states)
+    write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale,
+                 ros_points=ros_points)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
-                    fit_duration=fit_duration, retime=retime, weight=weight)
+                    fit_duration=fit_duration, retime=retime, weight=weight, snap_times=snap_times)
     files = lib.expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":
@@ -104,9 +116,20 @@ def plan_command(
         traj = lib.plan_file(path, outdir, load=load, write_options=write, progress=progress, **planning)
     if to_stdout:
         lib.to_json(lib.report(traj), source="<stdout>")  # a non-finite figure fails before anything is written
-        lib.write_stream(traj, sys.stdout, ros=write["ros"], derivatives=derivatives, ros_scale=ros_scale)
+        lib.write_stream(traj, sys.stdout, ros=write["ros"], derivatives=derivatives, ros_scale=ros_scale,
+                         ros_points=ros_points)
         sys.stdout.flush()
+    _show(traj, solver, outdir, quiet)
+    if traj.diagnostics.converged is False and not allow_unconverged:
+        raise typer.Exit(EXIT_NUMERICAL)
+
+
+def _show(traj, solver: str, outdir: Path | None, quiet: bool) -> None:
+    """What a single plan has to say: notes, warnings, and its table with the timing footer."""
+    to_stdout = outdir is None
     diag = traj.diagnostics
+    for line in traj.knots.notes:
+        note(line)
     if diag.converged is False:
         warn(f"the {solver} solver did not converge: {diag.reason or 'stopped early'}")
     for line in controller_warnings(traj):
@@ -128,8 +151,6 @@ def plan_command(
             footer=_timing(traj, not to_stdout)))
     elif to_stdout and _timing(traj, False):
         sys.stderr.write(f"minjerk: {printable(_timing(traj, False), MESSAGE_LIMIT)}\n")  # no file keeps it
-    if diag.converged is False and not allow_unconverged:
-        raise typer.Exit(EXIT_NUMERICAL)
 
 
 def _timing(traj, written: bool) -> str:
@@ -137,15 +158,20 @@ def _timing(traj, written: bool) -> str:
 
     When nothing is written (``--out -``) the chosen times are given here, since no knots file holds them.
     """
+    parts = []
+    if traj.snapped is not None:
+        shift, knot = traj.snapped.largest
+        parts.append(f"--snap-times: knots moved to their nearest samples, at most {shift * 1e3:.4g} ms (knot {knot})")
     if traj.fit is not None:
-        return f"--fit-duration: T = {traj.fit.duration:g} s fits the limits (was {traj.fit.original_duration:g} s)"
+        parts.append(f"--fit-duration: T = {traj.fit.duration:g} s fits the limits (was "
+                     f"{traj.fit.original_duration:g} s)")
     if traj.retimed is not None:
         r = traj.retimed
         where = ("the times are in knots_retimed.yaml" if written else
                  "times " + ", ".join(f"{t:g}" for t in r.times))
-        return (f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
-                f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); {where}")
-    return ""
+        parts.append(f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
+                     f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); {where}")
+    return "; ".join(parts)
 
 
 def _report_batch(outcomes: list[lib.Outcome], solver: str, base: Path, quiet: bool) -> int:
@@ -155,6 +181,10 @@ def _report_batch(outcomes: list[lib.Outcome], solver: str, base: Path, quiet: b
             sys.stderr.write(f"minjerk: error: {printable(with_flag(o.message, o.keyword), MESSAGE_LIMIT)}\n")
     if not quiet:
         console().print(_batch_table(outcomes, solver, base))
+    else:  # no table: the members that break a limit still say so
+        for o in outcomes:
+            if o.ok and o.violations:
+                warn(f"{o.file}: {o.violations} limit violation(s); see its report.json")
     failed = sum(not o.ok for o in outcomes)
     if failed:
         warn(f"{failed} of {len(outcomes)} knot files failed")

@@ -16,12 +16,12 @@ import numpy as np
 
 from minjerk_cli.core.metrics import differences
 from minjerk_cli.errors import InputError, NumericalError
-from minjerk_cli.model.grid import MIN_KNOT_SPACING, MIN_TWO_KNOT_SAMPLES
+from minjerk_cli.model.grid import MIN_KNOT_SPACING, MIN_TWO_KNOT_SAMPLES, check_spacing, grid_times
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.score import DERIVATIVES
 from minjerk_cli.splines.quintic import QuinticSpline
 
-__all__ = ["snap_feasible", "snap_to_grid"]
+__all__ = ["snap_feasible", "snap_nearest", "snap_to_grid"]
 
 #: Stretch-and-snap rounds allowed to bring grid-snapped retimed knots back within the limits.
 _SNAP_ROUNDS = 20
@@ -169,6 +169,44 @@ def snap_to_grid(times, h: float, min_samples: int = 3) -> np.ndarray:
     out = k * h
     out[[0, -1]] = times[[0, -1]]
     return out
+
+
+def snap_nearest(knots: Knots) -> tuple[Knots, np.ndarray]:
+    """Every knot moved to its nearest sample, for the discrete methods; and how far each moved.
+
+    Unlike :func:`snap_to_grid` nothing moves further than half a sample:
+    knots that would come closer than the discrete problem allows are
+    refused, naming them.
+
+    Returns
+    -------
+    knots : Knots
+        On the grid (:attr:`Knots.on_grid`).
+    shifts : ndarray, shape (L,)
+        New time minus old [s].
+
+    Raises
+    ------
+    InputError
+        When two knots would be fewer than three samples apart (five for a two-knot table).
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> k = mj.Knots(times=[0, 1.2333333, 2.0], values=[[0.0], [1.0], [0.0]], sample_period=0.001)
+    >>> snapped, shifts = snap_nearest(k)
+    >>> float(snapped.times[1]), round(float(shifts[1]) * 1e6, 1)
+    (1.233, -333.3)
+    """
+    h = knots.sample_period
+    index = knots.nearest_index
+    times = grid_times(index, h)
+    try:
+        check_spacing(index, times, h, knots.source, "times")
+    except InputError as exc:
+        raise InputError(f"{exc} (after moving each knot to its nearest sample); use a smaller sample_period or a "
+                         "method that takes knots anywhere (quintic, trig)", keyword="snap_times") from None
+    return knots.with_times(times), times - knots.times
 
 
 def _isotonic(y: np.ndarray) -> np.ndarray:

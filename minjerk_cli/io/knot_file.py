@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,18 +20,21 @@ from minjerk_cli.io.files import read_text
 from minjerk_cli.io.limits import with_robot_limits
 from minjerk_cli.io.ros import is_joint_trajectory, read_joint_trajectory
 from minjerk_cli.io.yaml import load
-from minjerk_cli.messages import brief
+from minjerk_cli.messages import brief, clip
 from minjerk_cli.model.grid import finish_times
-from minjerk_cli.model.knots import Knots, parse_tolerance
+from minjerk_cli.model.knots import Knots, KnotStates, parse_tolerance
 from minjerk_cli.model.limits import parse_limits
 from minjerk_cli.model.validate import check_joint_names, check_magnitude, number, number_row
 
-__all__ = ["load_knots", "parse_yaml"]
+__all__ = ["WAYPOINT_STATES", "load_knots", "parse_yaml"]
 
 _TOP_LEVEL_KEYS = (
     "name", "description", "units", "joints", "sample_period", "duration",
-    "times", "knots", "tolerance", "limits", "start", "end", "urdf", "joint_limits",
+    "times", "knots", "tolerance", "limits", "start", "end", "urdf", "joint_limits", "states",
 )
+
+#: What to do with the velocities and accelerations of a JointTrajectory's interior points.
+WAYPOINT_STATES = ("keep", "ignore")
 
 
 def parse_yaml(text: str, source: str) -> Any:
@@ -39,11 +43,12 @@ def parse_yaml(text: str, source: str) -> Any:
 
 
 def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
-               units_override: str | None, described: dict) -> Knots:
+               units_override: str | None, described: dict, waypoint_states: str | None = None) -> Knots:
     source = str(path)
     doc = parse_yaml(read_text(path), source)
     if is_joint_trajectory(doc):
-        return with_robot_limits(_load_ros(path, h_override, t_override, units_override), **described)
+        table = _load_ros(path, h_override, t_override, units_override)
+        return with_robot_limits(_point_states(table, waypoint_states), **described)
     if not isinstance(doc, dict):
         raise InputError(f"{source}: expected a mapping with keys joints, sample_period, duration or times, knots")
     if isinstance(doc.get("joint_limits"), dict) and "knots" not in doc:
@@ -101,7 +106,7 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     table = Knots(
         name=str(doc.get("name") or path.stem), units=units, joints=joints, values=values,
         times=knot_times, sample_period=h, source=source, tolerance=tolerance, limits=limits,
-        start=doc.get("start"), end=doc.get("end"),
+        start=doc.get("start"), end=doc.get("end"), states=doc.get("states"),
     )
     described, outside = _named_descriptions(doc, path, described)
     try:
@@ -133,7 +138,8 @@ def _named_descriptions(doc: dict, path: Path, described: dict) -> tuple[dict, l
     return described, outside
 
 
-def _load_ros(path: Path, h_override: float | None, t_override: float | None, units_override: str | None) -> Knots:
+def _load_ros(path: Path, h_override: float | None, t_override: float | None,
+              units_override: str | None) -> tuple[Knots, Any]:
     """A ``trajectory_msgs/JointTrajectory`` YAML: its points are the knots."""
     source = str(path)
     ros = read_joint_trajectory(path, units_override=units_override)
@@ -150,10 +156,33 @@ def _load_ros(path: Path, h_override: float | None, t_override: float | None, un
             return None
         return {"velocity": velocity, "acceleration": acceleration}
 
-    return Knots(name=path.stem, units=ros.units, joints=ros.joint_names, values=ros.positions,
-                 times=finish_times(ros.times, None, ros.times.size, h, source), sample_period=h, source=source,
-                 start=state(ros.start_velocity, ros.start_acceleration),
-                 end=state(ros.end_velocity, ros.end_acceleration))
+    table = Knots(name=path.stem, units=ros.units, joints=ros.joint_names, values=ros.positions,
+                  times=finish_times(ros.times, None, ros.times.size, h, source), sample_period=h, source=source,
+                  start=state(ros.start_velocity, ros.start_acceleration),
+                  end=state(ros.end_velocity, ros.end_acceleration))
+    return table, ros
+
+
+def _point_states(loaded: tuple, mode: str | None) -> Knots:
+    """The table with its interior points' velocities/accelerations as waypoint states, or a note they were not.
+
+    By default they are kept when every interior point gives one of them, since a time parameterization
+    (MoveIt's) sets them on every point; given on only some points they are more likely leftovers.
+    """
+    table, ros = loaded
+    inner = {"velocity": ros.velocities[1:-1], "acceleration": ros.accelerations[1:-1]}
+    given = {k: ~np.isnan(v).any(axis=1) for k, v in inner.items()}
+    if not any(g.any() for g in given.values()):
+        return table
+    every = any(g.all() for g in given.values())
+    if mode == "ignore" or (mode is None and not every):
+        which = " and ".join(f"{k} at {int(g.sum())} of {g.size}" for k, g in given.items() if g.any())
+        why = "as asked" if mode == "ignore" else "since not every interior point gives them; keep them with waypoint_states=keep"
+        note = f"{table.source}: the interior points' states ({which}) are not used, {why}"
+        return replace(table, notes=table.notes + (clip(note, 280),))
+    pad = np.full((1, table.n_joints), np.nan)
+    states = KnotStates(*(np.concatenate([pad, v, pad]) for v in inner.values()), required=mode == "keep")
+    return replace(table, states=states)
 
 
 def _load_csv(path: Path, h_override: float | None, t_override: float | None,
@@ -236,6 +265,7 @@ def load_knots(
     velocity_scale: float = 1.0,
     acceleration_scale: float = 1.0,
     ros_scale: float | None = None,
+    waypoint_states: str | None = None,
 ) -> Knots:
     """Read and validate a knot table.
 
@@ -265,6 +295,11 @@ def load_knots(
     velocity_scale, acceleration_scale : float in (0, 1]
         Factors on every velocity and acceleration limit once they are
         merged, as MoveIt's scaling factors.
+    waypoint_states : {"keep", "ignore"}, optional
+        For a JointTrajectory: whether the interior points' velocities and
+        accelerations are states the plan must meet; by default they are
+        kept when every interior point gives them (else ignored, with a
+        note in ``Knots.notes``).
 
     Returns
     -------
@@ -278,11 +313,14 @@ def load_knots(
     if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
         raise InputError(f"path: expected the path of a knot file (str or Path), got {type(path).__name__}",
                          keyword="knots")
+    if waypoint_states is not None and waypoint_states not in WAYPOINT_STATES:
+        raise InputError(f"waypoint_states: expected one of {', '.join(WAYPOINT_STATES)}, got "
+                         f"{brief(waypoint_states)}", keyword="waypoint_states")
     path = Path(path)
     suffix = path.suffix.lower()
     described = {"urdf": urdf, "joint_limits": joint_limits, "ros_scale": ros_scale}
     if suffix in (".yaml", ".yml"):
-        table = _load_yaml(path, sample_period, duration, units, described)
+        table = _load_yaml(path, sample_period, duration, units, described, waypoint_states)
     elif suffix == ".csv":
         table = with_robot_limits(_load_csv(path, sample_period, duration, units, default_duration), **described)
     else:

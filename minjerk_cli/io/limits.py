@@ -203,4 +203,10 @@ def with_robot_limits(table: Knots, *, urdf: str | Path | None = None, joint_lim
     limits, sources = merge_limits(table.joints, table.units, table.limits, described_urdf, described_moveit,
                                    urdf_source=str(urdf or ""), moveit_source=str(joint_limits or ""),
                                    ros_scale=ros_scale)
-    return replace(table, limits=limits, limit_sources=sources)
+    bare = [name for name in table.joints if not sources.get(name)]
+    notes = table.notes
+    if bare:
+        named = " and ".join(str(p) for p in (urdf, joint_limits) if p is not None)
+        notes += (f"{named}: no limits for joint{'s' if len(bare) > 1 else ''} {names_list(bare)} "
+                  "(not described there); those joints are planned without limits",)
+    return replace(table, limits=limits, limit_sources=sources, notes=notes)

@@ -46,6 +46,8 @@ class RosTrajectory:
         ``None`` when the point gives none.
     end_velocity, end_acceleration : ndarray, shape (J,), or None
         The same for the last point.
+    velocities, accelerations : ndarray, shape (L, J)
+        Every point's velocities/accelerations; NaN rows where a point gives none.
     units : str
         ``"rad"`` unless overridden (ROS uses SI).
     """
@@ -58,6 +60,8 @@ class RosTrajectory:
     end_velocity: np.ndarray | None
     end_acceleration: np.ndarray | None
     units: str
+    velocities: np.ndarray | None = None
+    accelerations: np.ndarray | None = None
 
 
 def is_joint_trajectory(doc: Any) -> bool:
@@ -189,7 +193,13 @@ def read_joint_trajectory(path: str | Path, *, units_override: str | None = None
         joint_names=names, times=np.array(times, dtype=float), positions=np.array(positions),
         start_velocity=vel[0], start_acceleration=acc[0], end_velocity=vel[-1], end_acceleration=acc[-1],
         units=units_override if units_override is not None else "rad",
+        velocities=_rows(vel, len(names)), accelerations=_rows(acc, len(names)),
     )
+
+
+def _rows(per_point: list, width: int) -> np.ndarray:
+    """One row per point, NaN where the point gives none."""
+    return np.array([np.full(width, np.nan) if row is None else row for row in per_point], dtype=float)
 
 
 def _joint_names(raw: Any, source: str) -> tuple[str, ...]:

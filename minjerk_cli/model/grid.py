@@ -1,9 +1,14 @@
-"""The time grid of the discrete problem: knots on multiples of ``h``, far enough apart.
+"""The time grid: samples ``k h`` from the first knot to the last, and the knots on it.
 
-Simon (1993), section 3: the knots sit on the ``h`` grid (Eq. 16), at least
-three samples apart, so that the end conditions of Eq. (20) and the knot
-constraints never fall on the same sample.  Times are kept at 12 significant
-digits so that reports and durations read as the user wrote them.
+Simon (1993), section 3: the discrete problem needs its knots on the ``h``
+grid (Eq. 16), at least three samples apart, so that the end conditions of
+Eq. (20) and the knot constraints never fall on the same sample.  A method
+with a continuous form (the splines) takes interior knots at any time; for
+every method the output grid starts at the first knot (t = 0) with step
+``h`` and its last sample is the end time, so the last knot must be a whole
+number of samples.  Times on the grid are kept at 12 significant digits so
+that reports and durations read as the user wrote them; times off it are
+kept as given.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ __all__ = [
     "check_spacing",
     "finish_times",
     "grid_indices",
+    "grid_issue",
     "grid_times",
     "seconds",
 ]
@@ -105,6 +111,40 @@ def check_spacing(index: np.ndarray, times: np.ndarray, h: float, source: str, f
         )
 
 
+def grid_issue(times: np.ndarray, h: float, source: str, fieldname: str) -> InputError | None:
+    """Why the knot times do not suit the discrete problem (off the grid, too close), or None.
+
+    Examples
+    --------
+    >>> grid_issue(np.array([0.0, 0.5, 1.0]), 0.1, "t.yaml", "times") is None
+    True
+    >>> str(grid_issue(np.array([0.0, 0.55, 1.0]), 0.1, "t.yaml", "times")).split(";")[0]
+    't.yaml: times[1]: knot 2 at t = 0.55 s is not on the sample grid of h = 0.1 s (5.5 samples)'
+    """
+    try:
+        index = grid_indices(times, h, source, fieldname)
+        check_spacing(index, grid_times(index, h), h, source, fieldname)
+    except InputError as exc:
+        return exc
+    return None
+
+
+def _end_on_grid(times: np.ndarray, h: float, source: str) -> float:
+    """The end time on the grid (the last sample), or an InputError saying what would be."""
+    with np.errstate(over="ignore"):  # a denormal h: the count is inf, refused next
+        ratio = float(times[-1] / h)
+    _check_sample_count(abs(ratio), h, abs(float(times[-1])), source)
+    index = np.rint(ratio)
+    if abs(ratio - index) > GRID_RTOL * max(1.0, abs(ratio)):
+        raise InputError.at(
+            source, f"times[{times.size - 1}]",
+            f"the last knot at t = {times[-1]:g} s is not on the sample grid of h = {h:g} s ({ratio:.6g} "
+            f"samples): the output ends at the end time, so use a multiple of h, e.g. "
+            f"{seconds(np.floor(ratio) * h):g} or {seconds(np.ceil(ratio) * h):g}",
+        )
+    return float(grid_times(np.array([index]), h)[0])
+
+
 def _equal_times(duration: float, n_knots: int, h: float, source: str) -> np.ndarray:
     """Eq. (15): L knots equally spaced over [0, T], each on the h grid (Eq. 16)."""
     per_interval = duration / ((n_knots - 1) * h)
@@ -128,6 +168,12 @@ def _equal_times(duration: float, n_knots: int, h: float, source: str) -> np.nda
 def finish_times(
     times: np.ndarray | None, duration: float | None, n_knots: int, h: float, source: str,
 ) -> np.ndarray:
+    """The knot times of a table: equally spaced on the grid (``duration``) or the given ``times``.
+
+    Given times must start at 0 and increase, and the last must be on the
+    grid; on the grid and spaced for the discrete problem they come back as
+    grid times, otherwise as given (the end on the grid).
+    """
     if times is None:
         if duration is None:
             raise InputError.at(
@@ -148,6 +194,11 @@ def finish_times(
                 f"knot times must increase: knot {j + 2} at t = {times[j + 1]:g} s is not after "
                 f"knot {j + 1} at t = {times[j]:g} s",
             )
+        end = _end_on_grid(times, h, source)
+        if grid_issue(times, h, source, "times") is not None:
+            anywhere = np.array(times, dtype=float)
+            anywhere[0], anywhere[-1] = 0.0, end
+            return anywhere
     fieldname = "times" if duration is None else "duration"
     index = grid_indices(times, h, source, fieldname)
     on_grid = grid_times(index, h)

@@ -19,11 +19,11 @@ import numpy as np
 
 from minjerk_cli.errors import InputError
 from minjerk_cli.messages import brief
-from minjerk_cli.model.grid import check_spacing, finish_times, grid_indices, grid_times
+from minjerk_cli.model.grid import check_spacing, finish_times, grid_indices, grid_issue, grid_times
 from minjerk_cli.model.limits import JointLimits, check_limit_arrays, parse_limits
 from minjerk_cli.model.validate import check_joint_names, check_magnitude, number, number_row, time_list, value_table
 
-__all__ = ["BoundaryState", "Knots", "parse_state", "parse_tolerance"]
+__all__ = ["BoundaryState", "KnotStates", "Knots", "parse_knot_states", "parse_state", "parse_tolerance"]
 
 _STATE_KEYS = ("velocity", "acceleration")
 
@@ -53,6 +53,32 @@ class BoundaryState:
 
 
 @dataclass(frozen=True, eq=False)
+class KnotStates:
+    """Velocities and accelerations the trajectory must have at interior knots (waypoint states).
+
+    Attributes
+    ----------
+    velocity, acceleration : ndarray, shape (L, J)
+        [units/s], [units/s^2]; NaN where the state is free.  The end rows
+        are always NaN: the ends' states are ``start`` and ``end``.
+    required : bool
+        False for states a reader kept by default (a JointTrajectory's):
+        a method that cannot meet them plans without them, saying so,
+        instead of refusing.
+    """
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    required: bool = True
+
+    @property
+    def count(self) -> int:
+        """How many interior knots carry a velocity or an acceleration."""
+        given = ~np.isnan(self.velocity) | ~np.isnan(self.acceleration)
+        return int(given.any(axis=1).sum())
+
+
+@dataclass(frozen=True, eq=False)
 class Knots:
     """A validated knot table: what the user knows about a motion.
 
@@ -61,8 +87,10 @@ class Knots:
     Parameters
     ----------
     times : array_like, shape (L,)
-        Knot times [s]: increasing, the first 0, each on the ``h`` grid and
-        at least three samples from its neighbours.
+        Knot times [s]: increasing, the first 0, the last on the ``h`` grid.
+        The discrete methods need every knot on the grid and at least three
+        samples from its neighbours (:attr:`on_grid`); the splines take
+        interior knots at any time.
     values : array_like, shape (L, J)
         Knot values [units], one row per knot, one column per joint.
     sample_period : float
@@ -87,6 +115,10 @@ class Knots:
     limit_sources : mapping, optional
         ``{joint: {quantity: source}}``: where each limit came from (the knot
         file, a URDF, a MoveIt ``joint_limits.yaml``), for the report.
+    states : KnotStates or mapping, optional
+        Waypoint states: ``{knot: {velocity: [...], acceleration: [...]}}``
+        with ``knot`` the 1-based number of an interior knot; a key left
+        out is free (chosen for least jerk).
 
     Raises
     ------
@@ -104,7 +136,10 @@ class Knots:
     >>> mj.Knots(times=[0, 0.013], values=[[0], [1]], sample_period=0.01)
     Traceback (most recent call last):
     ...
-    minjerk_cli.errors.InputError: Knots: times[1]: knot 2 at t = 0.013 s is not on the sample grid of h = 0.01 s (1.3 samples); use a multiple of h, e.g. 0.01 or 0.02
+    minjerk_cli.errors.InputError: Knots: times[1]: the last knot at t = 0.013 s is not on the sample grid of h = 0.01 s (1.3 samples): the output ends at the end time, so use a multiple of h, e.g. 0.01 or 0.02
+    >>> off = mj.Knots(times=[0, 1.2333333, 2.0], values=[[0], [1], [0]], sample_period=0.001)
+    >>> off.on_grid, float(off.times[1])
+    (False, 1.2333333)
     """
 
     times: np.ndarray
@@ -119,6 +154,8 @@ class Knots:
     start: BoundaryState | None = None
     end: BoundaryState | None = None
     limit_sources: dict | None = None
+    states: KnotStates | None = None
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         src = str(self.source)
@@ -153,6 +190,9 @@ class Knots:
             put(self, "limits", parse_limits(self.limits, joints, src))
         for end in ("start", "end"):
             put(self, end, parse_state(getattr(self, end), joints, src, end))
+        if self.states is not None:
+            put(self, "states", parse_knot_states(self.states, n_knots, joints, src))
+        put(self, "notes", tuple(str(n) for n in self.notes))
 
     @property
     def n_knots(self) -> int:
@@ -170,8 +210,27 @@ class Knots:
         return float(self.times[-1])
 
     @property
+    def on_grid(self) -> bool:
+        """True when every knot is on the ``h`` grid, spaced as the discrete problem needs."""
+        return grid_issue(self.times, self.sample_period, self.source, "times") is None
+
+    @property
     def knot_index(self) -> np.ndarray:
-        """Sample index of every knot, shape (L,), ``knot_index[-1] == N``."""
+        """Sample index of every knot, shape (L,), ``knot_index[-1] == N``.
+
+        Raises
+        ------
+        InputError
+            When a knot is off the grid or too close to a neighbour (see :attr:`on_grid`).
+        """
+        issue = grid_issue(self.times, self.sample_period, self.source, "times")
+        if issue is not None:
+            raise issue
+        return np.rint(self.times / self.sample_period).astype(np.int64)
+
+    @property
+    def nearest_index(self) -> np.ndarray:
+        """The sample nearest every knot, shape (L,); the first is 0 and the last N, exactly."""
         return np.rint(self.times / self.sample_period).astype(np.int64)
 
     @property
@@ -255,6 +314,48 @@ def parse_state(raw: Any, joints: tuple[str, ...], source: str, end: str) -> Bou
         out[key] = np.array(number_row(value, source, f"{end}.{key}", n))
     check_magnitude(np.stack([out["velocity"], out["acceleration"]]), joints, source, end)
     return BoundaryState(out["velocity"], out["acceleration"])
+
+
+def parse_knot_states(raw: Any, n_knots: int, joints: tuple[str, ...], source: str) -> KnotStates | None:
+    """``{knot: {velocity, acceleration}}`` (1-based interior knots) -> KnotStates, or None when empty.
+
+    Examples
+    --------
+    >>> s = parse_knot_states({2: {"velocity": [0.5]}}, 3, ("j1",), "t.yaml")
+    >>> s.velocity[:, 0].tolist()[1], s.count
+    (0.5, 1)
+    """
+    if isinstance(raw, KnotStates):
+        arrays = [np.array(raw.velocity, dtype=float), np.array(raw.acceleration, dtype=float)]
+        if any(a.shape != (n_knots, len(joints)) for a in arrays):
+            raise InputError.at(source, "states", f"expected arrays of shape ({n_knots}, {len(joints)}), got "
+                                                  f"{arrays[0].shape} and {arrays[1].shape}")
+        if any(np.isinf(a).any() for a in arrays):
+            raise InputError.at(source, "states", "expected finite numbers or NaN (free), got an infinity")
+        for a in arrays:
+            a[[0, -1]] = np.nan
+        check_magnitude(np.nan_to_num(np.concatenate(arrays)), joints, source, "states")
+        states = KnotStates(arrays[0], arrays[1], raw.required)
+        return states if states.count else None
+    if not isinstance(raw, dict):
+        raise InputError.at(source, "states", f"expected a mapping from interior knot numbers (2..{n_knots - 1}) to "
+                                              f"{{velocity, acceleration}}, got {brief(raw)}")
+    required = True
+    out = {key: np.full((n_knots, len(joints)), np.nan) for key in _STATE_KEYS}
+    for knot, state in raw.items():
+        if isinstance(knot, bool) or not isinstance(knot, int) or not 2 <= knot <= n_knots - 1:
+            raise InputError.at(source, f"states.{brief(knot, 20)}", f"expected the number of an interior knot, "
+                                f"2..{n_knots - 1} (the ends' states are start and end)")
+        if not isinstance(state, dict) or not state or any(k not in _STATE_KEYS for k in state):
+            raise InputError.at(source, f"states.{knot}", f"expected a mapping with velocity and/or acceleration "
+                                                          f"(one value per joint), got {brief(state)}")
+        for key, value in state.items():
+            if isinstance(value, np.ndarray):
+                value = value.tolist()
+            out[key][knot - 1] = number_row(value, source, f"states.{knot}.{key}", len(joints))
+    check_magnitude(np.nan_to_num(np.concatenate(list(out.values()))), joints, source, "states")
+    states = KnotStates(out["velocity"], out["acceleration"], required)
+    return states if states.count else None
 
 
 def parse_tolerance(raw: Any, n_knots: int, joints: tuple[str, ...], source: str) -> np.ndarray:

@@ -118,7 +118,8 @@ class Problem:
     knots : Knots
         The validated table (names, units, times, tolerance, limits).
     knot_index : ndarray of int, shape (L,)
-        Sample index ``n_j`` of each knot; ``n_0 = 0``, ``n_{L-1} = N``.
+        Sample index ``n_j`` of each knot; ``n_0 = 0``, ``n_{L-1} = N``
+        (for a continuous method's knots off the grid: the nearest sample).
     columns : ndarray, shape (L, K)
         Knot values of every column [units]: the table's values, or a batch
         of B tables (K = B J).
@@ -129,8 +130,12 @@ class Problem:
     columns: np.ndarray
 
     @classmethod
-    def from_knots(cls, knots: Knots, values: np.ndarray | None = None) -> Problem:
+    def from_knots(cls, knots: Knots, values: np.ndarray | None = None, anywhere: bool = False) -> Problem:
         """The problem for a table, or for ``values`` (B, L, J) of many tables on its times.
+
+        The knots must be on the grid (:attr:`Knots.on_grid`, raising its
+        InputError otherwise) unless ``anywhere``: a method with a continuous
+        form samples the grid ``0..T`` wherever the interior knots fall.
 
         Examples
         --------
@@ -145,7 +150,8 @@ class Problem:
         else:
             batch = np.asarray(values, dtype=float)
             cols = np.ascontiguousarray(np.moveaxis(batch, 0, 1).reshape(batch.shape[1], -1))
-        return cls(knots=knots, knot_index=knots.knot_index, columns=cols)
+        index = knots.nearest_index if anywhere else knots.knot_index
+        return cls(knots=knots, knot_index=index, columns=cols)
 
     # -- sizes ------------------------------------------------------------
     @property

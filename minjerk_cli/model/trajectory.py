@@ -20,7 +20,7 @@ from minjerk_cli.model.result import Diagnostics, Result
 from minjerk_cli.model.score import Score
 from minjerk_cli.resources import available_memory
 
-__all__ = ["FitInfo", "RetimeInfo", "Trajectory"]
+__all__ = ["FitInfo", "RetimeInfo", "SnapInfo", "Trajectory"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,25 @@ class FitInfo:
     original_duration: float
     estimate: float
     tried: list
+
+
+@dataclass(frozen=True)
+class SnapInfo:
+    """How knots off the sample grid were moved onto it (``snap_times=True``).
+
+    Attributes
+    ----------
+    shifts : ndarray, shape (L,)
+        New knot time minus the given one [s], each at most half a sample.
+    """
+
+    shifts: np.ndarray
+
+    @property
+    def largest(self) -> tuple[float, int]:
+        """The largest |shift| [s] and its knot (1-based)."""
+        j = int(np.argmax(np.abs(self.shifts)))
+        return float(abs(self.shifts[j])), j + 1
 
 
 @dataclass(frozen=True)
@@ -105,6 +124,8 @@ class Trajectory:
         Limits broken on the output grid.
     fit : FitInfo or None
     retimed : RetimeInfo or None
+    snapped : SnapInfo or None
+        How the knots were moved onto the grid (``snap_times=True``).
     knots_file : str or None
     batch : int or None
         B for a batch of tables planned together, None for one table.
@@ -130,6 +151,7 @@ class Trajectory:
     knots_file: str | None = None
     batch: int | None = None
     retimed: RetimeInfo | None = None
+    snapped: SnapInfo | None = None
     #: The derivatives when known at construction (a continuous form's); else made by :attr:`derivatives`.
     known_derivatives: dict[str, np.ndarray] | None = field(default=None, repr=False)
     make_derivatives: Callable[[], dict[str, np.ndarray]] | None = field(default=None, repr=False)
@@ -308,7 +330,7 @@ class Trajectory:
         j = self.knots.n_joints
         cols = np.arange(b * j, (b + 1) * j)
         values = self.result.problem.values[:, cols]
-        problem = Problem.from_knots(replace(self.knots, values=values))
+        problem = Problem.from_knots(replace(self.knots, values=values), anywhere=self.method in self.continuous_methods)
         rep = self.result.continuous
         continuous = None if rep is None else _Columns(rep, cols)
         result = Result(solver=self.result.solver, problem=problem, samples=self.result.samples[:, cols],

@@ -24,18 +24,38 @@ from minjerk_cli.output.plots import plot_energy, plot_plan
 from minjerk_cli.output.report import check_single, report
 from minjerk_cli.output.ros import write_ros, write_ros_stream
 
-__all__ = ["write", "write_stream"]
+__all__ = ["ROS_POINTS", "write", "write_stream"]
+
+#: What the points of ``trajectory.ros.yaml`` are: every written sample, or the knots alone.
+ROS_POINTS = ("samples", "knots")
 
 #: Points a continuous form is drawn with when its sample grid is coarser.
 PLOT_POINTS = 2001
 
 
+def _ros_points(traj: Trajectory, points: str) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """The JointTrajectory's points: the written samples, or one per knot with its exact state.
+
+    Each piece of a quintic spline is one quintic polynomial, which a controller interpolating
+    quintically between points that carry positions, velocities and accelerations rebuilds exactly.
+    """
+    if points not in ROS_POINTS:
+        raise InputError(f"ros_points: expected one of {', '.join(ROS_POINTS)}, got {points!r}", keyword="ros_points")
+    if points == "samples":
+        return traj.written()
+    if traj.method not in traj.continuous_methods:
+        raise InputError(f"ros_points: 'knots' plays back the continuous form between the knots; the {traj.method} "
+                         f"method has none ({', '.join(traj.continuous_methods)} have)", keyword="ros_points")
+    times = traj.knots.times
+    return times, traj(times), {"velocity": traj(times, 1), "acceleration": traj(times, 2)}
+
+
 def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivatives: bool = False,
-                 ros_scale: float | None = None) -> None:
+                 ros_scale: float | None = None, ros_points: str = "samples") -> None:
     """The trajectory alone on a text stream (``--out -``): CSV, or the ROS YAML."""
     if ros:
         scale = si_scale(traj.knots.units, ros_scale=ros_scale, source=traj.knots.source)
-        times, samples, derivs = traj.written()
+        times, samples, derivs = _ros_points(traj, ros_points)
         write_ros_stream(fh, times, samples, derivs, traj.knots.joints, scale=scale)
     else:
         times, samples, derivs = traj.written(derivatives)
@@ -43,7 +63,7 @@ def write_stream(traj: Trajectory, fh: IO[str], *, ros: bool = False, derivative
 
 
 def write(traj: Trajectory, outdir: str | Path, *, plots: bool = True, ros: bool = False, derivatives: bool = False,
-          ros_scale: float | None = None) -> list[Path]:
+          ros_scale: float | None = None, ros_points: str = "samples") -> list[Path]:
     """Write the folder ``minjerk plan`` writes: trajectory.csv, report.json, plots, ...
 
     Everything is written into a staging folder and published at the end
@@ -65,6 +85,11 @@ def write(traj: Trajectory, outdir: str | Path, *, plots: bool = True, ros: bool
         Add velocity, acceleration and jerk columns to the CSV.
     ros_scale : float, optional
         Factor from the table's units to SI for units other than deg, rad, mm, m.
+    ros_points : {"samples", "knots"}
+        The points of ``trajectory.ros.yaml``: every sample of the CSV, or
+        one per knot with its exact position, velocity and acceleration (a
+        controller interpolating quintically between them plays back the
+        plan exactly; methods with a continuous form only).
 
     Returns
     -------
@@ -95,14 +120,15 @@ def write(traj: Trajectory, outdir: str | Path, *, plots: bool = True, ros: bool
     check_target(outdir)
     if ros:
         scale = si_scale(table.units, ros_scale=ros_scale, source=table.source)
+        ros_rows = _ros_points(traj, ros_points)
     # serialize the report first: a non-finite figure fails before any file exists
     report_text = to_json(report(traj), source=str(outdir / "report.json"))
     # the derivatives are made only for the files that hold them (after every check above)
-    times, samples, derivs = traj.written(derivatives or ros)
+    times, samples, derivs = traj.written(derivatives or (ros and ros_points == "samples"))
     with OutputFolder(outdir) as folder:
         write_trajectory(folder.path("trajectory.csv"), times, samples, table.joints, derivs if derivatives else None)
         if ros:
-            write_ros(folder.path("trajectory.ros.yaml"), times, samples, derivs, table.joints, scale=scale)
+            write_ros(folder.path("trajectory.ros.yaml"), *ros_rows, table.joints, scale=scale)
         if traj.fit is not None or traj.retimed is not None:
             # the re-timed knots, loadable as a knot file: `minjerk check trajectory.csv --knots knots_fitted.yaml`
             name = "knots_fitted.yaml" if traj.fit is not None else "knots_retimed.yaml"

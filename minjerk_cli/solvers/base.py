@@ -33,6 +33,8 @@ class Capabilities:
         Reports progress during long runs (takes a ``progress`` callback).
     discrete : bool
         Solves the paper's discrete problem on the ``h`` grid (Eq. 20).
+    waypoint_states : bool
+        Meets velocities and accelerations given at interior knots.
     """
 
     tolerance_bands: bool = False
@@ -40,6 +42,7 @@ class Capabilities:
     boundary_states: bool = False
     progress: bool = False
     discrete: bool = False
+    waypoint_states: bool = False
 
     def names(self) -> list[str]:
         """The capabilities that are on, by field name."""

@@ -14,6 +14,7 @@ import numpy as np
 
 from minjerk_cli.core.bounded import bands, bounded_quadratic, on_bound
 from minjerk_cli.core.quadrature import continuous_gram
+from minjerk_cli.errors import InputError
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.result import Diagnostics, Result
 from minjerk_cli.solvers.base import Capabilities, SolverSpec
@@ -82,6 +83,18 @@ def _end_states(problem: Problem) -> tuple[tuple | None, tuple | None]:
     return tiled(knots.start), tiled(knots.end)
 
 
+def _knot_states(problem: Problem) -> dict:
+    """The interior knots' given velocity and acceleration per column (NaN free), or none."""
+    states = problem.knots.states
+    if states is None:
+        return {}
+    if problem.tolerance is not None:
+        raise InputError(f"{problem.knots.source}: states: waypoint states and tolerance bands together are not "
+                         "supported (a band moves the knot its state is given at); drop one", keyword="method")
+    reps = problem.batch
+    return {"velocity": np.tile(states.velocity, (1, reps)), "acceleration": np.tile(states.acceleration, (1, reps))}
+
+
 def solve(problem: Problem, config: dict) -> Result:
     """Sample the quintic spline through the knots (given end velocity and acceleration).
 
@@ -93,6 +106,7 @@ def solve(problem: Problem, config: dict) -> Result:
     """
     knots = problem.knots
     start, end = _end_states(problem)
+    given = _knot_states(problem)
     values, targets = problem.values, None
     diagnostics = Diagnostics(method=METHOD)
     if problem.tolerance is not None and knots.n_knots > 2:
@@ -106,7 +120,9 @@ def solve(problem: Problem, config: dict) -> Result:
             "knot_offset_max": np.max(np.abs(values - problem.values), axis=0).tolist(),
             "status": status,
         })
-    spline = QuinticSpline(knots.times, values, start, end)
+    spline = QuinticSpline(knots.times, values, start, end, **given)
+    if knots.states is not None:
+        diagnostics.details["knot_states"] = f"velocity/acceleration given at {knots.states.count} interior knot(s)"
     samples = spline(problem.times)  # the knots' samples are the knot values, bit for bit
     return Result(solver="quintic", problem=problem, samples=samples, continuous=spline,
                   diagnostics=diagnostics, knot_targets=targets)
@@ -115,6 +131,6 @@ def solve(problem: Problem, config: dict) -> Result:
 SOLVER = SolverSpec(
     name="quintic",
     summary="the continuous minimum-jerk optimum (C4 quintic spline), exact at the knots, any rate",
-    capabilities=Capabilities(tolerance_bands=True, continuous=True, boundary_states=True),
+    capabilities=Capabilities(tolerance_bands=True, continuous=True, boundary_states=True, waypoint_states=True),
     solve=solve,
 )

@@ -93,10 +93,9 @@ GOOD = dict(times=[0, 1.2, 2.0], values=[[0, 10], [30, 5], [10, 0]], sample_peri
 @pytest.mark.parametrize("change, pattern", [
     (dict(times=[0, 1.2, 1.2]), r"^Knots: times\[2\]: knot times must increase: knot 3 at t = 1\.2 s"),
     (dict(times=[0, 2.0, 1.2]), r"^Knots: times\[2\]: knot times must increase"),
-    (dict(times=[0, 1.2, 2.005]), r"^Knots: times\[2\]: knot 3 at t = 2\.005 s is not on the sample grid of "
-                                  r"h = 0\.01 s \(200\.5 samples\); use a multiple of h, e.g. 2 or 2\.01"),
-    (dict(times=[0, 0.013, 2.0]), r"^Knots: times\[1\]: knot 2 at t = 0\.013 s is not on the sample grid"),
-    (dict(times=[0, 0.02, 2.0]), r"^Knots: times: knots 1 and 2 \(t = 0 s and 0\.02 s\) are 2 sample\(s\) apart"),
+    (dict(times=[0, 1.2, 2.005]), r"^Knots: times\[2\]: the last knot at t = 2\.005 s is not on the sample grid "
+                                  r"of h = 0\.01 s \(200\.5 samples\): the output ends at the end time, so use a "
+                                  r"multiple of h, e.g. 2 or 2\.01$"),
     (dict(times=[0.5, 1.2, 2.0]), r"^Knots: times\[0\]: the first knot must be at t = 0, got 0\.5"),
     (dict(times=[0, float("nan"), 2.0]), r"^Knots: times\[1\]: expected a finite number, got nan"),
     (dict(times=[0, 1.2]), r"^Knots: times: has 2 entries but there are 3 knots"),

@@ -219,8 +219,9 @@ BAD_TABLES = {
         r"times\[1\]: expected a number, got 'soon'"),
     "times_off_the_grid": (
         dict(timing="times: [0, 1.55, 2.0]"),
-        r"times\[1\]: knot 2 at t = 1\.55 s is not on the sample grid of h = 0\.1 s \(15\.5 samples\); "
-        r"use a multiple of h, e.g\. 1\.5 or 1\.6"),
+        r"times\[1\]: knot 2 at t = 1\.55 s is not on the h = 0\.1 s grid \(nearest samples 1\.5, 1\.6\); the "
+        r"exact method needs its knots there: snap_times moves them, or quintic, trig take knots anywhere "
+        r"\(option --snap-times\)$"),
     "unknown_top_level_key": (
         dict(extra=("colour: red",)),
         r"colour: unknown field; known fields: name, description, units, joints, sample_period, "
@@ -483,7 +484,8 @@ def test_csv_without_sample_period(write_file, tmp_path):
     ("a,,b\n0,0,0\n1,1,1\n", ["--sample-period", "0.1", "--duration", "2"],
      r"header: column 2 has no name"),
     ("time,a\n0,0\n1.05,1\n2,2\n", ["--sample-period", "0.1"],
-     r"times\[1\]: knot 2 at t = 1\.05 s is not on the sample grid of h = 0\.1 s"),
+     r"times\[1\]: knot 2 at t = 1\.05 s is not on the h = 0\.1 s grid \(nearest samples 1, 1\.1\); the exact "
+     r"method needs its knots there"),
 ], ids=["no-duration", "time-and-duration", "ragged", "non-numeric", "nan", "one-row", "no-joints",
         "blank-header", "off-grid"])
 def test_bad_csv(text, args, pattern, write_file, tmp_path):

@@ -1,0 +1,135 @@
+"""The minimum-jerk quintic through knots some of which carry a velocity or an acceleration.
+
+Between two knots the minimizer of ``int theta'''^2 dt`` is a quintic
+(theta^(6) = 0), so each piece is fixed by position, velocity and
+acceleration at its two ends: the quintic Hermite form.  With the positions
+given, the jerk integral is a quadratic in the knot velocities and
+accelerations, block tridiagonal (one 2 x 2 block per knot, coupled only to
+its neighbours), and a velocity or acceleration the user gives is simply not
+an unknown.  Where a knot's derivatives are free, minimizing over them gives
+the natural conditions (continuous jerk, snap and crackle: the C4 spline of
+:mod:`minjerk_cli.splines.quintic`); a given velocity releases crackle, a
+given acceleration releases the jerk.  One sparse solve per pattern of given
+states, every joint with that pattern a right-hand side.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+
+__all__ = ["hermite_basis", "jerk_gram", "min_jerk_pieces", "piece_coefficients"]
+
+
+@cache
+def hermite_basis() -> np.ndarray:
+    """Power-basis coefficients of the six quintic Hermite functions on [0, 1], shape (6, 6).
+
+    Row ``m`` holds the coefficients of ``s^0 .. s^5`` of the function whose
+    value, first and second derivative at s = 0 and s = 1 are the unit vector
+    ``e_m`` in the order (p0, v0, a0, p1, v1, a1).
+
+    Examples
+    --------
+    >>> b = hermite_basis()
+    >>> [round(float(np.polyval(b[3][::-1], 1.0)), 12), round(float(np.polyval(b[3][::-1], 0.0)), 12)]
+    [1.0, 0.0]
+    """
+    powers = np.arange(6)
+    rows = []
+    for s in (0.0, 1.0):
+        for order in range(3):
+            falling = np.array([np.prod(np.arange(c - order + 1, c + 1)) if c >= order else 0.0 for c in powers])
+            rows.append(falling * np.where(powers >= order, s ** np.maximum(powers - order, 0), 0.0))
+    return np.linalg.inv(np.array(rows)).T
+
+
+@cache
+def jerk_gram() -> np.ndarray:
+    """``G[m, n] = int_0^1 H_m'''(s) H_n'''(s) ds`` for the Hermite functions, shape (6, 6)."""
+    third = np.array([np.polynomial.polynomial.polyder(row, 3) for row in hermite_basis()])
+    gram = np.empty((6, 6))
+    for m in range(6):
+        for n in range(6):
+            prod = np.polynomial.polynomial.polymul(third[m], third[n])
+            gram[m, n] = np.polynomial.polynomial.polyval(1.0, np.polynomial.polynomial.polyint(prod))
+    return gram
+
+
+def _piece_forms(durations: np.ndarray) -> np.ndarray:
+    """Each piece's jerk integral as a quadratic form in its end states (p, v, a, p, v, a), (P, 6, 6)."""
+    scale = np.stack([np.ones_like(durations), durations, durations**2] * 2, axis=1)  # (P, 6)
+    gram = jerk_gram()
+    return gram[None] * scale[:, :, None] * scale[:, None, :] / durations[:, None, None] ** 5
+
+
+def min_jerk_pieces(times: np.ndarray, values: np.ndarray, velocity: np.ndarray,
+                    acceleration: np.ndarray) -> np.ndarray:
+    """Velocity and acceleration at every knot of the least-jerk quintic through the knots.
+
+    Parameters
+    ----------
+    times : ndarray, shape (L,)
+        Knot times [s], increasing.
+    values : ndarray, shape (L, K)
+        Knot positions [units].
+    velocity, acceleration : ndarray, shape (L, K)
+        Given states [units/s, units/s^2]; NaN where free.  The end rows
+        are normally given (the boundary states).
+
+    Returns
+    -------
+    ndarray, shape (L, 3, K)
+        Position, velocity and acceleration at every knot; the given ones
+        unchanged, the free ones minimizing ``int theta'''^2 dt``.
+
+    Examples
+    --------
+    >>> t = np.array([0.0, 1.0, 2.0]); x = np.array([[0.0], [1.0], [0.0]])
+    >>> v = np.array([[0.0], [np.nan], [0.0]]); a = v.copy()
+    >>> states = min_jerk_pieces(t, x, v, a)
+    >>> abs(float(states[1, 1, 0])) < 1e-12, round(float(states[1, 2, 0]), 6)
+    (True, -6.666667)
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    n_knots, n_cols = values.shape
+    forms = _piece_forms(np.diff(times))
+    base = 3 * np.arange(n_knots - 1)
+    index = base[:, None] + np.arange(6)[None, :]  # global state index of each piece's (p, v, a, p, v, a)
+    rows = np.broadcast_to(index[:, :, None], forms.shape).ravel()
+    cols = np.broadcast_to(index[:, None, :], forms.shape).ravel()
+    whole = sp.csr_matrix((forms.ravel(), (rows, cols)), shape=(3 * n_knots, 3 * n_knots))
+    states = np.stack([values, velocity, acceleration], axis=1)  # (L, 3, K)
+    flat = states.reshape(3 * n_knots, n_cols).copy()
+    free = np.isnan(flat)
+    patterns, which = np.unique(free.T, axis=0, return_inverse=True)
+    for p, pattern in enumerate(patterns):
+        cols_p = np.flatnonzero(which.ravel() == p)
+        unknown = np.flatnonzero(pattern)
+        if unknown.size == 0:
+            continue
+        known = np.flatnonzero(~pattern)
+        rhs = -(whole[unknown][:, known] @ flat[np.ix_(known, cols_p)])
+        solution = splu(whole[unknown][:, unknown].tocsc()).solve(np.asarray(rhs))
+        flat[np.ix_(unknown, cols_p)] = solution.reshape(unknown.size, cols_p.size)
+    return flat.reshape(n_knots, 3, n_cols)
+
+
+def piece_coefficients(times: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """scipy ``PPoly`` coefficients (highest power first) of the quintic pieces, shape (6, L-1, K).
+
+    Parameters
+    ----------
+    times : ndarray, shape (L,)
+    states : ndarray, shape (L, 3, K)
+        Position, velocity and acceleration at every knot.
+    """
+    d = np.diff(times)[:, None]
+    scaled = np.concatenate([states[:-1], states[1:]], axis=1)  # (P, 6, K)
+    scaled = scaled * np.stack([np.ones_like(d), d, d**2] * 2, axis=1)
+    local = np.einsum("mr,pmk->rpk", hermite_basis(), scaled)  # coefficient of s^r
+    local = local / d[None] ** np.arange(6)[:, None, None]  # of tau^r, tau = t - t_i
+    return local[::-1].copy()
