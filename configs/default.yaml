@@ -59,6 +59,18 @@ annealing:
   # random seed for the perturbations (same seed, same run; >= 0)
   seed: 0
 
+limits:
+  # auto | keep | report-only. keep: plan the least jerk within the joint limits for all t
+  # (position, velocity, acceleration, jerk; methods that can: quintic); auto = keep where the
+  # method can and limits are known, else report; report-only = plan, then report violations
+  mode: auto
+  # keep: pieces per knot interval of the kept-limits quintic B-spline (the cost at twice this
+  # is reported as the discretization gap); 1 to 64
+  refine: 8
+  # keep: the sparse QP solver (clarabel: interior point, chosen by measurement in
+  # docs/limits.md; osqp and proxsuite if installed)
+  solver: clarabel
+
 soft:
   # w: the soft solver minimizes sum S_i^2 + (w/2) sum (theta_k - phi_k)^2 over the interior
   # knots (the paper's objective and the penalty its constraint weight c applies); end values

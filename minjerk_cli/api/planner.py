@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from minjerk_cli.api.fit import fit_duration as fit
+from minjerk_cli.api.fit_kept import fit_kept_duration
 from minjerk_cli.api.retiming import retime_with_info
 from minjerk_cli.core import metrics
 from minjerk_cli.core.resample import output_times, resample
@@ -196,7 +197,8 @@ def _attach_output(traj: Trajectory, period: float, *, fitting: bool) -> None:
 def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, config: dict | str | Path | None = None,
          knot_tolerance: float | None = None, output_period: float | None = None, fit_duration: bool = False,
          retime: str | None = None, weight: float | None = None, progress: Callable[..., None] | None = None,
-         knots_file: str | None = None, snap_times: bool = False, **options: Any) -> Trajectory:
+         knots_file: str | None = None, snap_times: bool = False, limits: str | None = None,
+         **options: Any) -> Trajectory:
     """Plan a minimum-jerk trajectory through ``knots``.
 
     Parameters
@@ -206,8 +208,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     method : str
         ``quintic`` (default: the continuous optimum), ``exact``, ``network``, ``trig``, ``tolerance``, ``soft``.
     values : array_like, shape (B, L, J), optional
-        Many tables on the knots' times, planned in one factorization;
-        ``positions`` is then (B, N+1, J) and ``traj[b]`` is table b.
+        Many tables on the knots' times, in one factorization: ``positions`` (B, N+1, J), ``traj[b]``.
     config : dict, path or None
         A configuration (``configs/default.yaml`` schema) the options apply over.
     knot_tolerance : float, optional
@@ -216,8 +217,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     output_period : float, optional
         Also give the trajectory on the grid ``0, p, ..., T`` [s].
     fit_duration : bool
-        Plan with the shortest duration on the h grid that meets the limits
-        (one factor on every knot time).
+        Plan with the shortest duration on the h grid that meets the limits (one factor on every knot time).
     retime : {"jerk", "time", "time-jerk"}, optional
         Choose the knot times first (:func:`~minjerk_cli.api.retiming.retime`);
         ``weight`` is the time weight of ``"time-jerk"``.
@@ -227,6 +227,9 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
         Recorded in the report.
     snap_times : bool
         Move every knot to its nearest sample first (``traj.snapped``).
+    limits : {"keep", "report-only"}, optional
+        Keep the table's joint limits for all t (default where the method can: the quintic), or plan and
+        report violations; sets ``limits.mode`` of the config.
     **options
         Configuration keys as keywords: ``step=0.001``, ``restarts=3``,
         ``network_tolerance=1e-8``, ``exact_method="banded"`` (see
@@ -239,10 +242,9 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     Raises
     ------
     InputError
-        Bad arguments or options (one line naming them); a method that
-        cannot honour the table (bands, boundary states).
+        Bad arguments or options (one line naming them); a method that cannot honour the table.
     NumericalError
-        Divergence, lost accuracy, a problem larger than this process may allocate.
+        Divergence, lost accuracy, too large a problem; limits no trajectory at these times can keep.
 
     Examples
     --------
@@ -252,9 +254,9 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     >>> traj.positions.shape, float(traj.score.knot_error_max.max()) < 1e-9
     ((71, 6), True)
     """
-    knots = _checked_table(knots, method, knot_tolerance)
+    cfg = _with_limits_mode(config_module.from_options(config, options), limits)
+    knots = _checked_table(knots, method, knot_tolerance, cfg["limits"]["mode"])
     knots, snapped = _snapped(knots) if snap_times else (knots, None)
-    cfg = config_module.from_options(config, options)
     batch = _batch_values(knots, values)
     output_period = _check_timing(knots, batch is not None, output_period, fit_duration, retime, weight)
     retimed = None
@@ -269,14 +271,28 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
             _attach_output(traj, output_period, fitting=fit_duration)
         return traj
 
-    traj = _fitted(knots, make) if fit_duration else make(knots)
+    traj = _fitted(knots, make, _keeps(knots, method, cfg), output_period) if fit_duration else make(knots)
     traj.retimed, traj.snapped = retimed, snapped
     return traj
 
 
-def _fitted(knots: Knots, make: Callable[[Knots], Trajectory]) -> Trajectory:
-    """The plan at the shortest duration that meets the limits, with how it was found."""
-    found = fit(knots, make)
+def _keeps(knots: Knots, method: str, cfg: dict) -> bool:
+    """True when the plan keeps the table's limits (rather than reporting them)."""
+    return (get_solver(method).capabilities.keeps_limits and cfg["limits"]["mode"] != "report-only"
+            and knots.limits is not None and knots.limits.any() and knots.states is None)
+
+
+def _fitted(knots: Knots, make: Callable[[Knots], Trajectory], keeps: bool = False,
+            output_period: float | None = None) -> Trajectory:
+    """The plan at the shortest duration that meets the limits, with how it was found.
+
+    Where the plan keeps the limits, the shape is free (:func:`fit_kept_duration`); else the min-jerk shape
+    is stretched until it meets them.
+    """
+    if keeps:
+        found = fit_kept_duration(knots, make, None if output_period is None else [output_period])
+    else:
+        found = fit(knots, make)
     traj = found.plan
     traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,
                        tried=found.tried)
@@ -288,7 +304,20 @@ def _snapped(knots: Knots) -> tuple[Knots, SnapInfo]:
     return table, SnapInfo(shifts)
 
 
-def _checked_table(knots: Knots, method: str, knot_tolerance: float | None) -> Knots:
+#: What ``limits=`` may say.
+LIMITS_MODES = ("keep", "report-only")
+
+
+def _with_limits_mode(cfg: dict, limits: str | None) -> dict:
+    if limits is None:
+        return cfg
+    if limits not in LIMITS_MODES:
+        raise InputError(f"limits: expected one of {', '.join(LIMITS_MODES)}, got {limits!r}", keyword="limits")
+    cfg["limits"]["mode"] = limits
+    return cfg
+
+
+def _checked_table(knots: Knots, method: str, knot_tolerance: float | None, mode: str = "auto") -> Knots:
     """The table with its band, refused where the method cannot honour it."""
     if not isinstance(knots, Knots):
         raise InputError(f"knots: expected mj.Knots (from mj.Knots(...) or mj.load_knots(path)), "
@@ -305,6 +334,13 @@ def _checked_table(knots: Knots, method: str, knot_tolerance: float | None) -> K
         why = (f"{knots.source}: the interior points' velocities/accelerations are not used: the {method} method "
                f"cannot meet them ({', '.join(methods_with('waypoint_states'))} can)")
         knots = replace(knots, states=None, notes=knots.notes + (why,))
+    if knots.limits is not None and knots.limits.any() and not get_solver(method).capabilities.keeps_limits:
+        if mode == "keep":
+            require(method, "keeps_limits")
+        elif mode == "auto":
+            knots = replace(knots, notes=knots.notes + (
+                f"the limits are checked, not kept: the {method} method plans, then reports them "
+                f"({', '.join(methods_with('keeps_limits'))} keeps them)",))
     return knots
 
 

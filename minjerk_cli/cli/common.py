@@ -58,6 +58,7 @@ OPTION_FOR = {
     "snap_times": "--snap-times",
     "waypoint_states": "--waypoint-states",
     "ros_points": "--ros-points",
+    "limits": "--limits",
 }
 
 

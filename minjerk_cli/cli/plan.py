@@ -50,6 +50,7 @@ TRAJECTORY_FORMATS = ("csv", "ros")
 
 SnapTimesOption = Annotated[bool, typer.Option("--snap-times", help="Move every knot to its nearest sample first (the discrete methods need knots on the grid); the largest shift is reported.")]
 WaypointStatesOption = Annotated[Optional[str], typer.Option("--waypoint-states", metavar="keep|ignore", help="A ROS JointTrajectory's interior velocities/accelerations: meet them (keep; the default when every point gives them) or not (ignore).")]
+LimitsModeOption = Annotated[Optional[str], typer.Option("--limits", metavar="keep|report-only", help="keep: plan the least jerk within the joint limits for all t (the default where the method can: quintic); report-only: plan, then report violations.")]
 RosPointsOption = Annotated[str, typer.Option("--ros-points", metavar="samples|knots", help="With --format ros: one point per sample, or one per knot with exact velocities and accelerations (a quintic-interpolating controller plays back the plan exactly).")]
 
 
@@ -83,6 +84,7 @@ def plan_command(
     snap_times: SnapTimesOption = False,
     waypoint_states: WaypointStatesOption = None,
     ros_points: RosPointsOption = "samples",
+    limits_mode: LimitsModeOption = None,
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     if fmt_name not in TRAJECTORY_FORMATS:
@@ -97,7 +99,8 @@ def plan_command(
     write = dict(plots=plots, ros=fmt_name == "ros", derivatives=derivatives, ros_scale=ros_scale,
                  ros_points=ros_points)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
-                    fit_duration=fit_duration, retime=retime, weight=weight, snap_times=snap_times)
+                    fit_duration=fit_duration, retime=retime, weight=weight, snap_times=snap_times,
+                    limits=limits_mode)
     files = lib.expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":

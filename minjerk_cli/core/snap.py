@@ -21,14 +21,20 @@ from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.score import DERIVATIVES
 from minjerk_cli.splines.quintic import QuinticSpline
 
-__all__ = ["snap_feasible", "snap_nearest", "snap_to_grid"]
+__all__ = ["end_step", "snap_feasible", "snap_nearest", "snap_to_grid"]
 
 #: Stretch-and-snap rounds allowed to bring grid-snapped retimed knots back within the limits.
 _SNAP_ROUNDS = 20
 
 
-def _end_step(h: float, periods: list[float]) -> float:
-    """The smallest duration step that is a whole number of every period (the h grid and an output grid)."""
+def end_step(h: float, periods: list[float]) -> float:
+    """The smallest duration step that is a whole number of every period (the h grid and an output grid).
+
+    Examples
+    --------
+    >>> end_step(0.001, [0.001, 0.004])
+    0.004
+    """
     step = h
     for p in periods[1:]:
         ratio = p / h
@@ -54,7 +60,7 @@ def snap_feasible(knots: Knots, outcome: Any, periods: list[float]) -> np.ndarra
     ratio, at least one step, and snapped again.
     """
     h = knots.sample_period
-    step = _end_step(h, periods)
+    step = end_step(h, periods)
     gaps = MIN_TWO_KNOT_SAMPLES if knots.n_knots == 2 else MIN_KNOT_SPACING * (knots.n_knots - 1)
     # limits generous enough for a motion shorter than the grid allows: the shortest grid duration
     shortest = np.ceil(gaps * h / step - 1e-9) * step

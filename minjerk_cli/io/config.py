@@ -125,6 +125,20 @@ SCHEMA: dict[str, dict[str, Param]] = {
         ),
         "seed": Param(0, "random seed for the perturbations (same seed, same run; >= 0)", minimum=0),
     },
+    "limits": {
+        "mode": Param(
+            "auto",
+            "auto | keep | report-only. keep: plan the least jerk within the joint limits for all t "
+            "(position, velocity, acceleration, jerk; methods that can: quintic); auto = keep where "
+            "the method can and limits are known, else report; report-only = plan, then report violations",
+            choices=("auto", "keep", "report-only"),
+        ),
+        "refine": Param(8, "keep: pieces per knot interval of the kept-limits quintic B-spline (the cost at "
+                        "twice this is reported as the discretization gap); 1 to 64", minimum=1, maximum=64),
+        "solver": Param("clarabel", "keep: the sparse QP solver (clarabel: interior point, chosen by measurement "
+                        "in docs/limits.md; osqp and proxsuite if installed)",
+                        choices=("clarabel", "osqp", "proxsuite")),
+    },
     "soft": {
         "knot_weight": Param(
             1.0,
@@ -274,7 +288,7 @@ def load_config(path: str | Path | None = None, sets: list[str] | tuple[str, ...
 
 
 #: Flat option names that would be ambiguous next to ``mj.plan``'s own arguments.
-_RESERVED = ("method", "tolerance")
+_RESERVED = ("method", "tolerance", "mode", "solver")
 
 
 def option_names() -> dict[str, tuple[str, str]]:

@@ -238,12 +238,15 @@ class Knots:
         """True when the motion starts and ends at rest."""
         return self.start.at_rest and self.end.at_rest
 
-    def with_duration(self, duration: float) -> Knots:
+    def with_duration(self, duration: float, anywhere: bool = False) -> Knots:
         """The same knots re-timed to a new duration (knot times scale with T).
 
-        Raises InputError when the new times are not on the ``h`` grid.
+        Raises InputError when the new times are not on the ``h`` grid (with
+        ``anywhere``: when the end is not; the splines take interior knots anywhere).
         """
         scaled = self.times * (duration / self.duration)
+        if anywhere:
+            return replace(self, times=scaled)
         grid = grid_indices(scaled, self.sample_period, self.source, "duration")
         times = grid_times(grid, self.sample_period)
         check_spacing(grid, times, self.sample_period, self.source, "duration")

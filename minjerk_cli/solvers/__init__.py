@@ -67,6 +67,7 @@ _LACKS = {
     "tolerance_bands": ("knot_tolerance", "does not use tolerance bands; methods that do"),
     "boundary_states": ("method", "plans only rest-to-rest motions; methods that honour start and end states"),
     "continuous": ("method", "has no continuous form; methods with one"),
+    "keeps_limits": ("limits", "does not keep the joint limits (it plans, then reports them); methods that do"),
     "waypoint_states": ("method", "does not meet velocities or accelerations given at interior knots; methods that do"),
 }
 

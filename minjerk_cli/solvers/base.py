@@ -35,6 +35,8 @@ class Capabilities:
         Solves the paper's discrete problem on the ``h`` grid (Eq. 20).
     waypoint_states : bool
         Meets velocities and accelerations given at interior knots.
+    keeps_limits : bool
+        Plans within the joint limits for all t (``limits.mode`` keep), not only reports them.
     """
 
     tolerance_bands: bool = False
@@ -43,6 +45,7 @@ class Capabilities:
     progress: bool = False
     discrete: bool = False
     waypoint_states: bool = False
+    keeps_limits: bool = False
 
     def names(self) -> list[str]:
         """The capabilities that are on, by field name."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from minjerk_cli.core.bounded import bands, bounded_quadratic, on_bound
+from minjerk_cli.core.limits_kept import kept_form, wants_kept
 from minjerk_cli.core.quadrature import continuous_gram
 from minjerk_cli.errors import InputError
 from minjerk_cli.model.problem import Problem
@@ -109,20 +110,26 @@ def solve(problem: Problem, config: dict) -> Result:
     given = _knot_states(problem)
     values, targets = problem.values, None
     diagnostics = Diagnostics(method=METHOD)
-    if problem.tolerance is not None and knots.n_knots > 2:
-        lower, upper = bands(problem)
-        values, status = banded_knot_values(knots.times, problem.values, lower, upper, start, end)
-        targets = values
-        diagnostics.knots_on_bound = on_bound(problem, values[1:-1], lower, upper)
-        diagnostics.details.update({
-            "knot_values": "chosen inside the tolerance bands to minimize 1/2 int jerk^2 dt (BVLS)",
-            "tolerance_max": float(np.max(knots.tolerance)),
-            "knot_offset_max": np.max(np.abs(values - problem.values), axis=0).tolist(),
-            "status": status,
-        })
-    spline = QuinticSpline(knots.times, values, start, end, **given)
-    if knots.states is not None:
-        diagnostics.details["knot_states"] = f"velocity/acceleration given at {knots.states.count} interior knot(s)"
+    if wants_kept(problem, config):
+        spline, details = kept_form(problem, config, problem.values, start, end)
+        diagnostics.details.update(details)
+        if problem.tolerance is not None:
+            targets = spline.values
+    else:
+        if problem.tolerance is not None and knots.n_knots > 2:
+            lower, upper = bands(problem)
+            values, status = banded_knot_values(knots.times, problem.values, lower, upper, start, end)
+            targets = values
+            diagnostics.knots_on_bound = on_bound(problem, values[1:-1], lower, upper)
+            diagnostics.details.update({
+                "knot_values": "chosen inside the tolerance bands to minimize 1/2 int jerk^2 dt (BVLS)",
+                "tolerance_max": float(np.max(knots.tolerance)),
+                "knot_offset_max": np.max(np.abs(values - problem.values), axis=0).tolist(),
+                "status": status,
+            })
+        spline = QuinticSpline(knots.times, values, start, end, **given)
+        if knots.states is not None:
+            diagnostics.details["knot_states"] = f"velocity/acceleration given at {knots.states.count} interior knot(s)"
     samples = spline(problem.times)  # the knots' samples are the knot values, bit for bit
     return Result(solver="quintic", problem=problem, samples=samples, continuous=spline,
                   diagnostics=diagnostics, knot_targets=targets)
@@ -131,6 +138,7 @@ def solve(problem: Problem, config: dict) -> Result:
 SOLVER = SolverSpec(
     name="quintic",
     summary="the continuous minimum-jerk optimum (C4 quintic spline), exact at the knots, any rate",
-    capabilities=Capabilities(tolerance_bands=True, continuous=True, boundary_states=True, waypoint_states=True),
+    capabilities=Capabilities(tolerance_bands=True, continuous=True, boundary_states=True, waypoint_states=True,
+                              keeps_limits=True),
     solve=solve,
 )

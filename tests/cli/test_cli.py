@@ -378,7 +378,7 @@ CONFIG_ERRORS = {
         r"{cfg}: network\.stepp: unknown key; keys of network: integrator, step, constraint_weight"),
     "unknown_section_in_file": (
         "netwrk:\n  step: 0.1\n", [],
-        r"{cfg}: netwrk: unknown section; known sections: exact, network, annealing, soft"),
+        r"{cfg}: netwrk: unknown section; known sections: exact, network, annealing, limits, soft"),
     "bad_type_in_file": (
         "annealing:\n  restarts: many\n", [],
         r"{cfg}: annealing\.restarts: expected a number, got 'many'"),
@@ -387,7 +387,7 @@ CONFIG_ERRORS = {
         r"{cfg}: network: expected a mapping of keys, got 3"),
     "file_not_a_mapping": (
         "- network\n", [],
-        r"{cfg}: expected a mapping of sections \(exact, network, annealing, soft\)"),
+        r"{cfg}: expected a mapping of sections \(exact, network, annealing, limits, soft\)"),
     "invalid_yaml_file": (
         "network: [\n", [],
         r"{cfg}: invalid YAML: line \d+, column \d+: "),
@@ -396,7 +396,7 @@ CONFIG_ERRORS = {
         r"--set: network\.stepp: unknown key; keys of network: integrator, step,"),
     "unknown_section_in_set": (
         None, ["--set", "netwrk.step=1"],
-        r"--set: netwrk: unknown section; known sections: exact, network, annealing, soft"),
+        r"--set: netwrk: unknown section; known sections: exact, network, annealing, limits, soft"),
     "set_without_value": (
         None, ["--set", "network.step"],
         r"--set 'network\.step': expected section\.key=value, e\.g\. network\.step=0\.001"),

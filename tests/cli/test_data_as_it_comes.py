@@ -61,7 +61,8 @@ def test_a_description_that_names_only_some_joints_says_which_got_no_limits(tmp_
     kept = re.sub(r'<joint name="j[456]".*?</joint>', "", text, flags=re.S)
     assert kept != text
     urdf.write_text(kept)
-    r = invoke(["plan", SAMPLES / "puma560.yaml", "--urdf", urdf, "--no-plots", "-q", "--out", tmp_path / "o"])
+    r = invoke(["plan", SAMPLES / "puma560.yaml", "--urdf", urdf, "--limits", "report-only", "--no-plots", "-q",
+                "--out", tmp_path / "o"])
     assert r.exit_code == 0, r.stderr
     notes = [line for line in r.stderr.splitlines() if line.startswith("minjerk: note: ")]
     assert len(notes) == 1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -12,6 +13,8 @@ from conftest import PUMA, SAMPLE_KNOTS
 import minjerk_cli as mj
 from minjerk_cli.cli import app
 
+#: Samples whose knot times are meant for --fit-duration or --retime time: too short for their limits.
+TOO_FAST_FOR_ITS_LIMITS = {"pick_place_limits"}
 SAMPLES = sorted(p for p in SAMPLE_KNOTS.glob("*.yaml") if "joint_limits" not in p.name and "_ros" not in p.name)
 
 
@@ -25,6 +28,11 @@ def invoke(args):
 def test_default_method_plans_every_bundled_sample(sample, tmp_path):
     out = tmp_path / "o"
     r = invoke(["plan", sample, "--out", out, "--no-plots", "-q"])
+    if sample.stem in TOO_FAST_FOR_ITS_LIMITS:
+        # the limits are kept, and these times are too short for them: exit 3 naming the stretch that works
+        assert r.exit_code == 3 and re.search(r"stretch them by at least [\d.]+x", r.stderr), r.output
+        assert not out.exists()
+        r = invoke(["plan", sample, "--out", out, "--no-plots", "-q", "--fit-duration"])
     assert r.exit_code == 0, r.output
     report = json.loads((out / "report.json").read_text())
     assert report["solver"] == "quintic" and report["converged"] is True
