@@ -71,6 +71,20 @@ limits:
   # docs/limits.md; osqp and proxsuite if installed)
   solver: clarabel
 
+torque_change:
+  # rho: the torque-change method minimizes 1/2 int |dtau/dt|^2 + mu 1/2 int |jerk|^2 with mu =
+  # rho C_tau / C_jerk of the minimum-jerk plan; 0 only when asked (ill-posed where a joint
+  # barely changes any torque, docs/dynamics.md)
+  jerk_weight: 0.01
+  # how many starts: the quintic's knot velocities and accelerations, then perturbed ones (the
+  # paper's annealing restarts); the best is kept and the spread between them reported; 1 to 100
+  starts: 1
+  # size of a further start's Gaussian perturbation, times each joint's largest knot velocity
+  # and acceleration
+  start_scale: 0.5
+  # random seed for the perturbed starts (>= 0)
+  start_seed: 0
+
 soft:
   # w: the soft solver minimizes sum S_i^2 + (w/2) sum (theta_k - phi_k)^2 over the interior
   # knots (the paper's objective and the penalty its constraint weight c applies); end values

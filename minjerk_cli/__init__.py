@@ -27,22 +27,29 @@ __version__ = "0.3.0"
 
 __all__ = [
     "BoundaryState",
+    "Certificate",
     "Diagnostics",
     "FolderBusyError",
     "InputError",
+    "Interval",
     "JointLimits",
+    "KnotStates",
     "Knots",
     "MinjerkError",
     "NumericalError",
     "OutputError",
     "Outcome",
+    "RobotModel",
     "Score",
+    "TorqueScore",
     "Trajectory",
     "Violation",
+    "inverse_dynamics",
     "load_knots",
     "methods",
     "plan",
     "plan_many",
+    "read_robot_model",
     "report",
     "retime",
     "write",
@@ -50,7 +57,12 @@ __all__ = [
 
 _WHERE = {
     "BoundaryState": "minjerk_cli.model.knots",
+    "KnotStates": "minjerk_cli.model.knots",
     "Knots": "minjerk_cli.model.knots",
+    "RobotModel": "minjerk_cli.model.robot",
+    "TorqueScore": "minjerk_cli.model.torques",
+    "Certificate": "minjerk_cli.model.score",
+    "Interval": "minjerk_cli.model.score",
     "JointLimits": "minjerk_cli.model.limits",
     "Diagnostics": "minjerk_cli.model.result",
     "Score": "minjerk_cli.model.score",
@@ -62,6 +74,8 @@ _WHERE = {
     "NumericalError": "minjerk_cli.errors",
     "OutputError": "minjerk_cli.errors",
     "load_knots": "minjerk_cli.io.knot_file",
+    "read_robot_model": "minjerk_cli.io.urdf_dynamics",
+    "inverse_dynamics": "minjerk_cli.core.dynamics",
     "plan": "minjerk_cli.api.planner",
     "retime": "minjerk_cli.api.retiming",
     "report": "minjerk_cli.output.report",
@@ -74,12 +88,16 @@ if TYPE_CHECKING:
     from minjerk_cli.api.planner import plan
     from minjerk_cli.api.retiming import retime
     from minjerk_cli.batch import Outcome, plan_many
+    from minjerk_cli.core.dynamics import inverse_dynamics
     from minjerk_cli.errors import FolderBusyError, InputError, MinjerkError, NumericalError, OutputError
     from minjerk_cli.io.knot_file import load_knots
-    from minjerk_cli.model.knots import BoundaryState, Knots
+    from minjerk_cli.io.urdf_dynamics import read_robot_model
+    from minjerk_cli.model.knots import BoundaryState, Knots, KnotStates
     from minjerk_cli.model.limits import JointLimits
     from minjerk_cli.model.result import Diagnostics
-    from minjerk_cli.model.score import Score, Violation
+    from minjerk_cli.model.robot import RobotModel
+    from minjerk_cli.model.score import Certificate, Interval, Score, Violation
+    from minjerk_cli.model.torques import TorqueScore
     from minjerk_cli.model.trajectory import Trajectory
     from minjerk_cli.output.report import report
     from minjerk_cli.output.writer import write

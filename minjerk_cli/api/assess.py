@@ -1,28 +1,42 @@
 """Scoring and gating any trajectory CSV (ours or another planner's) against a knot table.
 
 The core of ``minjerk report`` and ``minjerk check``: the same metrics as
-``minjerk plan`` (:mod:`minjerk_cli.metrics`), on the CSV's own sample grid.
-No printing, no CLI imports.
+``minjerk plan`` (:mod:`minjerk_cli.core.metrics`), on the CSV's own sample
+grid.  A CSV whose time steps are equal (within :data:`STEP_RTOL`) is scored
+on that uniform grid exactly as a plan is; one with jitter or uneven steps is
+scored at its own times (:mod:`minjerk_cli.core.nonuniform`), with the jitter
+in the report.  Only times that do not increase are refused.  No printing,
+no CLI imports.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from minjerk_cli.core import metrics
+from minjerk_cli.core.nonuniform import STEP_RTOL, TimeSteps, score_nonuniform, time_steps, values_at
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.io.knot_file import load_knots
+from minjerk_cli.model.grid import seconds
+from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.result import Diagnostics, Result
+from minjerk_cli.model.score import Violation
 from minjerk_cli.model.trajectory import Trajectory
 
-__all__ = ["assess", "check", "Criteria", "sample_period", "trajectory_columns"]
+__all__ = ["STEP_RTOL", "TIMESTAMPS", "assess", "check", "Criteria", "intervals_text", "sample_period", "time_grid",
+           "trajectory_columns"]
 
-#: Relative tolerance on the CSV's time steps being equal.
-STEP_RTOL = 1e-6
+#: How far the first and the last time of a CSV with unequal steps may be from 0 and from the
+#: knots' end, in median steps: timestamp jitter, not another time base.
+END_SLACK = 0.01
+#: How :func:`assess` may take the times of a CSV with unequal steps.
+TIMESTAMPS = ("as-written", "nominal")
+#: Intervals a ``check`` line names before it says how many more the report lists.
+CHECK_INTERVALS = 10
 DERIVATIVE_SUFFIXES = tuple(f"_{name}" for name, _ in metrics.DERIVATIVES)
 
 
@@ -44,31 +58,59 @@ def trajectory_columns(columns: tuple[str, ...]) -> list[int]:
     return [columns.index(b) for b in base]
 
 
-def sample_period(times: np.ndarray, source: str) -> float:
-    """The CSV's uniform step [s]; refuses a grid that does not start at 0 or is not uniform."""
-    if abs(times[0]) > 1e-9 * max(1.0, abs(times[-1])):
-        raise InputError.at(source, "time", f"must start at 0, starts at {times[0]:g}")
+def time_grid(times: np.ndarray, source: str) -> TimeSteps:
+    """The CSV's time steps: uniform, or the median step and the jitter; refuses times that do not increase.
+
+    The times must also start at 0 (within :data:`END_SLACK` of the median
+    step when the steps are unequal).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = time_grid(np.array([0.0, 0.001, 0.0020001, 0.003]), "t.csv")
+    >>> g.uniform, g.step, round(g.jitter, 12)
+    (False, 0.001, 1e-07)
+    >>> time_grid(np.array([0.0, 0.5, 0.5]), "t.csv")
+    Traceback (most recent call last):
+    ...
+    minjerk_cli.errors.InputError: t.csv: time: must increase: row 4 has t = 0.5 s after t = 0.5 s
+    """
     steps = np.diff(times)
     if not np.all(steps > 0):
         k = int(np.argmax(~(steps > 0)))
-        raise InputError.at(source, "time", f"must increase: row {k + 3} has t = {times[k + 1]:g} s after "
-                                            f"t = {times[k]:g} s")
-    h = (times[-1] - times[0]) / (times.size - 1)
-    if not (h > 0) or np.max(np.abs(steps - h)) > STEP_RTOL * h:
-        k = int(np.argmax(np.abs(steps - h)))
-        raise InputError.at(source, "time", f"needs a uniform sample grid; step {k + 1} is {steps[k]:g} s "
-                                            f"but the mean step is {h:g} s")
-    return float(h)
+        raise InputError.at(source, "time", f"must increase: row {k + 3} has t = {times[k + 1]:.12g} s after "
+                                            f"t = {times[k]:.12g} s")
+    grid = time_steps(times)
+    slack = 1e-9 * max(1.0, abs(times[-1]))
+    if not grid.uniform:
+        slack = max(slack, END_SLACK * grid.median)
+    if abs(times[0]) > slack:
+        raise InputError.at(source, "time", f"must start at 0, starts at {times[0]:g}")
+    return grid
+
+
+def sample_period(times: np.ndarray, source: str) -> float:
+    """The CSV's step [s]: the uniform step, or the median of unequal ones (see :func:`time_grid`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sample_period(np.array([0.0, 0.001, 0.003, 0.004]), "t.csv")
+    0.001
+    """
+    return time_grid(times, source).step
 
 
 def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knots_path: str | Path,
-           source: str, *, urdf: str | Path | None = None, joint_limits: str | Path | None = None) -> Trajectory:
+           source: str, *, urdf: str | Path | None = None, joint_limits: str | Path | None = None,
+           timestamps: str = "as-written") -> Trajectory:
     """Score a sampled trajectory against a knot file.
 
     Parameters
     ----------
     times : ndarray, shape (K,)
-        Sample times [s], uniform from 0.
+        Sample times [s], increasing from 0: equal steps, or unequal (jitter,
+        uneven logging).
     values : ndarray, shape (K, C)
         The CSV's columns (positions, and possibly derivative columns).
     columns : tuple of str, length C
@@ -79,30 +121,102 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
         Name of the CSV, for messages.
     urdf, joint_limits : path, optional
         Robot descriptions to take joint limits from (see :func:`minjerk_cli.knots.with_robot_limits`).
+    timestamps : {"as-written", "nominal"}
+        For unequal steps: the samples were taken at the times written
+        (scored at those times), or they are evenly spaced and the times
+        carry clock noise (scored on the even grid of the mean step, which
+        must end within :data:`END_SLACK` of a step of the last time).
 
     Returns
     -------
     Trajectory
         As :func:`minjerk_cli.plan` returns it (method ``"csv"``), so the
-        report has the same fields and figures.
+        report has the same fields and figures; its diagnostics hold the
+        ``time_grid`` (:meth:`TimeSteps.to_dict` and how the times were taken).
     """
-    h = sample_period(times, source)
-    table = load_knots(knots_path, sample_period=h, default_duration=float(times[-1]), urdf=urdf,
-                       joint_limits=joint_limits)
-    if abs(table.duration - times[-1]) > 1e-9 * max(1.0, table.duration):
-        raise InputError.at(source, "time", f"ends at {times[-1]:g} s but the knots of {knots_path} end at "
+    if timestamps not in TIMESTAMPS:
+        raise InputError(f"timestamps: expected one of {', '.join(TIMESTAMPS)}, got {timestamps!r}",
+                         keyword="timestamps")
+    grid = time_grid(times, source)
+    entry = {**grid.to_dict(), "timestamps": timestamps}
+    if grid.uniform:
+        return _assess_uniform(values, columns, knots_path, source, grid.step, float(times[-1]), entry,
+                               urdf=urdf, joint_limits=joint_limits)
+    if timestamps == "as-written":
+        return _assess_unequal(times, values, columns, knots_path, source, grid, entry, urdf=urdf,
+                               joint_limits=joint_limits)
+    h = float(f"{(times[-1] - times[0]) / (times.size - 1):.6g}")  # the mean step, without the clock's noise
+    end = seconds((times.size - 1) * h)
+    if abs(end - times[-1]) > END_SLACK * h:
+        raise InputError.at(source, "time", f"{times.size} evenly spaced samples at h = {h:g} s end at {end:g} s, "
+                                            f"but the last time is {times[-1]:.12g} s; score them at the times "
+                                            "as written (timestamps 'as-written')",
+                            keyword="timestamps")
+    return _assess_uniform(values, columns, knots_path, source, h, end, entry, urdf=urdf, joint_limits=joint_limits)
+
+
+def _assess_uniform(values: np.ndarray, columns: tuple[str, ...], knots_path, source: str, h: float, end: float,
+                    entry: dict, **described) -> Trajectory:
+    """:func:`assess` on the grid ``0, h, ..., end``: the Eq. (19) sweep, as a plan is scored."""
+    table = load_knots(knots_path, sample_period=h, default_duration=end, **described)
+    if abs(table.duration - end) > 1e-9 * max(1.0, table.duration):
+        raise InputError.at(source, "time", f"ends at {end:g} s but the knots of {knots_path} end at "
                                             f"{table.duration:g} s")
+    samples = _joint_samples(values, columns, table, knots_path, source)
+    anywhere = not table.on_grid  # knots between samples (another planner's times): errors interpolated
+    problem = Problem.from_knots(table, anywhere=anywhere)
+    result = Result(solver="csv", problem=problem, samples=samples,
+                    diagnostics=Diagnostics(method="scored from a trajectory CSV; derivatives by Eq. (19) differences",
+                                            details={"source": source, "time_grid": entry}))
+    with np.errstate(over="ignore", invalid="ignore"):
+        score = metrics.score(result)
+        if anywhere:
+            errors = values_at(problem.times, samples, table.times) - problem.values
+            score = replace(score, knot_errors=errors, knot_error_rms=np.sqrt(np.mean(errors**2, axis=0)),
+                            knot_error_max=np.max(np.abs(errors), axis=0))
+    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path))
+
+
+def _joint_samples(values: np.ndarray, columns: tuple[str, ...], table: Knots, knots_path, source: str) -> np.ndarray:
+    """The CSV's columns of the table's joints, in its order; refuses a joint without a column."""
     missing = [j for j in table.joints if j not in columns]
     if missing:
         raise InputError.at(source, "header", f"no column for joint {missing[0]!r} of {knots_path} "
                                               f"(columns: {', '.join(columns)})")
-    samples = np.ascontiguousarray(values[:, [columns.index(j) for j in table.joints]])
-    problem = Problem.from_knots(table)
+    return np.ascontiguousarray(values[:, [columns.index(j) for j in table.joints]])
+
+
+def _unequal_knots(knots_path, grid: TimeSteps, end: float, **described) -> Knots:
+    """The knot table for a CSV with unequal steps: on the grid of its median step, else of the file's own period."""
+    h = float(f"{grid.median:.6g}")  # the nominal rate, without the jitter
+    try:
+        return load_knots(knots_path, sample_period=h, default_duration=seconds(round(end / h) * h), **described)
+    except InputError as first:
+        try:  # knots off the median step's grid may be on the period the knot file gives
+            return load_knots(knots_path, default_duration=seconds(round(end / h) * h), **described)
+        except InputError:
+            raise first from None
+
+
+def _assess_unequal(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knots_path, source: str,
+                    grid: TimeSteps, entry: dict, **described) -> Trajectory:
+    """:func:`assess` of a CSV with unequal steps: figures at the samples' own times."""
+    table = _unequal_knots(knots_path, grid, float(times[-1]), **described)
+    if abs(table.duration - times[-1]) > END_SLACK * grid.median:
+        raise InputError.at(source, "time", f"ends at {times[-1]:.12g} s but the knots of {knots_path} end at "
+                                            f"{table.duration:g} s")
+    samples = _joint_samples(values, columns, table, knots_path, source)
+    after = np.clip(np.searchsorted(times, table.times), 1, times.size - 1)
+    nearest = np.where(times[after] - table.times < table.times - times[after - 1], after, after - 1)
+    nearest[0], nearest[-1] = 0, times.size - 1
+    problem = Problem(knots=table, knot_index=nearest.astype(np.int64), columns=table.values,
+                      sample_times=np.array(times, dtype=float))
+    method = ("scored from a trajectory CSV with unequal time steps at its own times; derivatives by the "
+              "difference formulas of the actual steps (Eq. 19's stencils)")
     result = Result(solver="csv", problem=problem, samples=samples,
-                    diagnostics=Diagnostics(method="scored from a trajectory CSV; derivatives by Eq. (19) differences",
-                                            details={"source": source}))
-    with np.errstate(over="ignore", invalid="ignore"):
-        score = metrics.score(result)
+                    diagnostics=Diagnostics(method=method, details={"source": source, "time_grid": entry}))
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        score = score_nonuniform(problem, times, samples)
     return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path))
 
 
@@ -169,5 +283,26 @@ def check(traj: Trajectory, criteria: Criteria) -> list[Failure]:
             raise InputError.at(table.source, "limits", "checking limits needs joint limits; the knot file sets none")
         for v in score.violations:
             out.append(Failure(v.joint, "limits", f"{v.quantity} {v.peak:.6g} at t = {v.time:g} s breaks the limit "
-                                                  f"{v.limit:g}"))
+                                                  f"{v.limit:g}{intervals_text(v)}"))
     return out
+
+
+def intervals_text(v: Violation) -> str:
+    """Where a violation is beyond its limit, for a ``check`` line: ``" over 0.5 to 1.5 s"`` or a list.
+
+    Examples
+    --------
+    >>> from minjerk_cli.model.score import Interval, Violation
+    >>> one = Interval(0.5, 1.5, 86.6, 1.0)
+    >>> intervals_text(Violation("base", "velocity", 86.6, 60.0, 1.0, 0, (one,), 1))
+    ' over 0.5 to 1.5 s'
+    >>> intervals_text(Violation("base", "velocity", 86.6, 60.0, 1.0, 0, (one, Interval(2.3, 3.3, 75.2, 2.8)), 2))
+    ' in 2 intervals: 0.5 to 1.5 s (peak 86.6), 2.3 to 3.3 s (peak 75.2)'
+    """
+    if not v.intervals:
+        return ""
+    if v.interval_count == 1:
+        return f" over {v.intervals[0].start:g} to {v.intervals[0].end:g} s"
+    shown = ", ".join(f"{i.start:g} to {i.end:g} s (peak {i.peak:.6g})" for i in v.intervals[:CHECK_INTERVALS])
+    more = v.interval_count - min(len(v.intervals), CHECK_INTERVALS)
+    return f" in {v.interval_count} intervals: {shown}" + (f" and {more} more (the report lists them)" if more else "")

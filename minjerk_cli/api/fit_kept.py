@@ -28,10 +28,26 @@ from minjerk_cli.model.grid import seconds
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.splines.quintic import QuinticSpline
 
-__all__ = ["fit_kept_duration"]
+__all__ = ["fit_kept_duration", "fit_step"]
 
 #: How far below the given duration the search looks (the given times over this factor).
 _SHRINK = 1e-6
+
+
+def fit_step(knots: Knots, periods: list[float] | None = None) -> float:
+    """The duration grid of a fit [s]: whole samples (and output periods), every knot on the grid if it was.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> fit_step(mj.Knots(times=[0, 0.3, 0.9], values=[[0.0], [1.0], [0.0]], sample_period=0.1))
+    0.3
+    """
+    h = knots.sample_period
+    step = end_step(h, [h, *(periods or [])])
+    if knots.on_grid:  # keep every knot on the grid, as the discrete check of the written trajectory needs
+        step = math.lcm(round(step / h), round(duration_step(knots) / h)) * h
+    return seconds(step)
 
 
 def _shape_stretch(knots: Knots, bounds: dict, start, end) -> float:
@@ -66,10 +82,7 @@ def fit_kept_duration(knots: Knots, make_plan: Callable[[Knots], object],
     FitResult
         The duration [s], its plan, the stretch estimate and every duration tried.
     """
-    h = knots.sample_period
-    step = end_step(h, [h, *(periods or [])])
-    if knots.on_grid:  # keep every knot on the grid, as the discrete check of the written trajectory needs
-        step = math.lcm(round(step / h), round(duration_step(knots) / h)) * h
+    step = fit_step(knots, periods)
     tried: list[dict] = []
     plans: dict[int, object] = {}
 

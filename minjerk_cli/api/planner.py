@@ -16,9 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from minjerk_cli.api.fit import FitResult
 from minjerk_cli.api.fit import fit_duration as fit
-from minjerk_cli.api.fit_kept import fit_kept_duration
+from minjerk_cli.api.fit_kept import fit_kept_duration, fit_step
 from minjerk_cli.api.retiming import retime_with_info
+from minjerk_cli.api.torques import effort_fit, torque_score
 from minjerk_cli.core import metrics
 from minjerk_cli.core.resample import output_times, resample
 from minjerk_cli.core.snap import snap_nearest
@@ -108,9 +110,17 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
         score = metrics.score(result, derivatives)
     if not knots.on_grid:
         score = _knot_errors_at_times(score, result)
+    torques = None
+    if knots.robot is not None:
+        if values is not None:
+            raise InputError("values: a batch is planned without torques; plan the tables one at a time",
+                             keyword="values")
+        torques = torque_score(knots, problem.times, result.samples, derivatives or _differences(result),
+                               result.continuous)
     return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=derivatives,
                       config=config, knots_file=knots_file, batch=None if values is None else values.shape[0],
-                      make_derivatives=lambda: _differences(result), continuous_methods=tuple(methods_with("continuous")))
+                      make_derivatives=lambda: _differences(result), continuous_methods=tuple(methods_with("continuous")),
+                      torques=torques)
 
 
 def _refuse_off_grid(knots: Knots, method: str) -> None:
@@ -121,15 +131,14 @@ def _refuse_off_grid(knots: Knots, method: str) -> None:
     anywhere = ", ".join(methods_with("continuous"))
     if not off.any():  # on the grid, but closer than the discrete problem allows
         try:
-            knots.knot_index
+            _ = knots.knot_index  # raises the grid's own message
         except InputError as exc:
-            raise InputError(f"{exc}; or plan with a method that takes knots anywhere ({anywhere})",
-                             keyword="method") from None
+            raise InputError(f"{exc}; {anywhere} take any spacing", keyword="method") from None
     j = int(np.argmax(off))
     raise InputError(f"{knots.source}: times[{j}]: knot {j + 1} at t = {knots.times[j]:.9g} s is not on the h = {h:g} s "
                      f"grid (nearest samples {seconds(np.floor(ratio[j]) * h):g}, {seconds(np.ceil(ratio[j]) * h):g}); "
-                     f"the {method} method needs its knots there: snap_times moves them, or {anywhere} take knots "
-                     "anywhere", keyword="snap_times")
+                     f"the {method} method needs knots on it (snap_times moves them; {anywhere} take any time)",
+                     keyword="snap_times")
 
 
 def _knot_errors_at_times(score, result):
@@ -289,10 +298,22 @@ def _fitted(knots: Knots, make: Callable[[Knots], Trajectory], keeps: bool = Fal
     Where the plan keeps the limits, the shape is free (:func:`fit_kept_duration`); else the min-jerk shape
     is stretched until it meets them.
     """
-    if keeps:
-        found = fit_kept_duration(knots, make, None if output_period is None else [output_period])
+    periods = None if output_period is None else [output_period]
+    robot = knots.robot
+    effort = robot is not None and bool(np.isfinite(robot.effort_limits()).any())
+    lim = knots.limits
+    rates = lim is not None and any(np.isfinite(getattr(lim, q)).any() for q in ("velocity", "acceleration", "jerk"))
+    alone = effort and not rates
+    if alone:  # the efforts alone set the duration
+        first = make(knots)
+        found = FitResult(duration=knots.duration, plan=first, estimate=knots.duration, tried=[])
+    elif keeps:
+        found = fit_kept_duration(knots, make, periods)
     else:
         found = fit(knots, make)
+    if effort:
+        plan = effort_fit(found.plan, make, fit_step(knots, periods), shrink=alone)
+        found = FitResult(duration=plan.knots.duration, plan=plan, estimate=found.estimate, tried=found.tried)
     traj = found.plan
     traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,
                        tried=found.tried)

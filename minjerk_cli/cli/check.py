@@ -21,6 +21,7 @@ def check_command(
     knots: Annotated[Path, typer.Option("--knots", "-k", metavar="KNOTS", help="The knot table to check against.", show_default=False)],
     urdf: UrdfOption = None,
     joint_limits: JointLimitsOption = None,
+    timestamps: Annotated[str, typer.Option("--timestamps", metavar="HOW", help="For a CSV with unequal time steps: as-written (the samples were taken at these times) or nominal (they are evenly spaced and the times carry clock noise).")] = "as-written",
     max_knot_error: Annotated[Optional[float], typer.Option("--max-knot-error", metavar="X", help="Fail when any joint misses a knot by more than this [units].")] = None,
     max_cost: Annotated[Optional[float], typer.Option("--max-cost", metavar="X", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
     cost_kind: Annotated[str, typer.Option("--cost", metavar="KIND", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
@@ -39,7 +40,9 @@ def check_command(
         if value is not None and not value >= 0:
             raise InputError(f"{name}: must be a number >= 0, got {value!r}")
     times, values, columns, source = read_trajectory_input(trajectory)
-    failures = lib.check(lib.assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits), criteria)
+    traj = lib.assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits,
+                      timestamps=timestamps)
+    failures = lib.check(traj, criteria)
     flags = {"max_knot_error": "--max-knot-error", "max_cost": "--max-cost"}
     for f in failures:
         bound = f" exceeds {flags[f.criterion]} {f.bound:g}" if f.bound is not None else ""

@@ -59,6 +59,8 @@ OPTION_FOR = {
     "waypoint_states": "--waypoint-states",
     "ros_points": "--ros-points",
     "limits": "--limits",
+    "jerk_weight": "--jerk-weight",
+    "timestamps": "--timestamps",
 }
 
 

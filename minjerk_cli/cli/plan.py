@@ -43,6 +43,7 @@ from minjerk_cli.cli.common import (
     warn,
     with_flag,
 )
+from minjerk_cli.cli.report import interval_table
 from minjerk_cli.errors import InputError
 from minjerk_cli.output.tables import printable
 
@@ -50,6 +51,7 @@ TRAJECTORY_FORMATS = ("csv", "ros")
 
 SnapTimesOption = Annotated[bool, typer.Option("--snap-times", help="Move every knot to its nearest sample first (the discrete methods need knots on the grid); the largest shift is reported.")]
 WaypointStatesOption = Annotated[Optional[str], typer.Option("--waypoint-states", metavar="keep|ignore", help="A ROS JointTrajectory's interior velocities/accelerations: meet them (keep; the default when every point gives them) or not (ignore).")]
+JerkWeightOption = Annotated[Optional[float], typer.Option("--jerk-weight", metavar="RHO", help="With --solver torque-change: the weight rho of jerk against torque change (default 0.01; 0 only when asked: ill-posed, see docs/dynamics.md).")]
 LimitsModeOption = Annotated[Optional[str], typer.Option("--limits", metavar="keep|report-only", help="keep: plan the least jerk within the joint limits for all t (the default where the method can: quintic); report-only: plan, then report violations.")]
 RosPointsOption = Annotated[str, typer.Option("--ros-points", metavar="samples|knots", help="With --format ros: one point per sample, or one per knot with exact velocities and accelerations (a quintic-interpolating controller plays back the plan exactly).")]
 
@@ -85,6 +87,7 @@ def plan_command(
     waypoint_states: WaypointStatesOption = None,
     ros_points: RosPointsOption = "samples",
     limits_mode: LimitsModeOption = None,
+    jerk_weight: JerkWeightOption = None,
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     if fmt_name not in TRAJECTORY_FORMATS:
@@ -100,7 +103,7 @@ def plan_command(
                  ros_points=ros_points)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
                     fit_duration=fit_duration, retime=retime, weight=weight, snap_times=snap_times,
-                    limits=limits_mode)
+                    limits=limits_mode, **({} if jerk_weight is None else {"jerk_weight": jerk_weight}))
     files = lib.expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":
@@ -138,7 +141,11 @@ def _show(traj, solver: str, outdir: Path | None, quiet: bool) -> None:
     for line in controller_warnings(traj):
         warn(line)
     for v in traj.score.violations:
-        warn(f"limit: {v.joint} {v.quantity} reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})")
+        warn(f"limit: {v.joint} {v.quantity} reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g})"
+             f"{lib.intervals_text(v)}")
+    for v in traj.torques.violations if traj.torques is not None else ():
+        warn(f"effort: {v.joint} reaches {v.peak:.6g} at t = {v.time:g} s (limit {v.limit:g}), over it from "
+             f"{v.start:g} to {v.end:g} s")
     if traj.output is not None:
         for v in traj.output_violations:
             warn(f"limit at --output-period {traj.output.period:g} s: {v.joint} {v.quantity} "
@@ -151,7 +158,10 @@ def _show(traj, solver: str, outdir: Path | None, quiet: bool) -> None:
         console(stderr=to_stdout).print(metrics_table(
             f"{table.name}: {solver} solver{mark}, {traj.times.size} samples at {nowrap(f'h = {table.sample_period:g} s')}"
             f"{rate}{where}", traj.score, table.joints, table.units, traj.violations,
-            footer=_timing(traj, not to_stdout)))
+            footer="; ".join(filter(None, (_timing(traj, not to_stdout), _torque_line(traj))))))
+        intervals = interval_table(traj.violations, table.units)
+        if intervals is not None:
+            console(stderr=to_stdout).print(intervals)
     elif to_stdout and _timing(traj, False):
         sys.stderr.write(f"minjerk: {printable(_timing(traj, False), MESSAGE_LIMIT)}\n")  # no file keeps it
 
@@ -175,6 +185,19 @@ def _timing(traj, written: bool) -> str:
         parts.append(f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
                      f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); {where}")
     return "; ".join(parts)
+
+
+def _torque_line(traj) -> str:
+    """The torques' summary under the table (SI): the largest |tau|/effort and the torque-change cost."""
+    tq = traj.torques
+    if tq is None:
+        return ""
+    j = int(tq.ratio.argmax()) if tq.ratio.any() else int(tq.peak.argmax())
+    joint = traj.knots.joints[j]
+    head = (f"torques: largest |tau|/effort {tq.ratio[j]:.4g} ({joint}, {tq.peak[j]:.4g} at t = {tq.peak_time[j]:g} s)"
+            if tq.ratio.any() else f"torques: largest |tau| {tq.peak[j]:.4g} ({joint}), no effort limits")
+    rate = "" if tq.torque_rate_cost is None else f", 1/2 int |dtau/dt|^2 dt = {tq.torque_rate_cost.sum():.5g} (SI)"
+    return head + rate
 
 
 def _report_batch(outcomes: list[lib.Outcome], solver: str, base: Path, quiet: bool) -> int:

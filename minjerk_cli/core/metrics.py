@@ -25,12 +25,15 @@ All methods are scored the same way so comparisons are honest:
 
 from __future__ import annotations
 
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from minjerk_cli.core.extrema import certificate
 from minjerk_cli.core.quadrature import continuous_cost
-from minjerk_cli.model.score import DERIVATIVES, SCALING, Score, Violation
+from minjerk_cli.core.violations import column_peaks, find_violations
+from minjerk_cli.model.score import DERIVATIVES, Score, Violation
 
 if TYPE_CHECKING:
     from minjerk_cli.model.limits import JointLimits
@@ -319,7 +322,7 @@ class _Scan:
         return self._collapse(self.figures[:, list(_FIGURES).index(name)], _FIGURES[name])
 
     def peaks(self, times: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Largest |derivative| per column and its time, as :func:`_peaks` gives them."""
+        """Largest |derivative| per column and its time, as :func:`column_peaks` gives them."""
         out, located = {}, {}
         for i, name in enumerate(self.scale):
             c = self.scale[name]
@@ -327,7 +330,7 @@ class _Scan:
             t_hi, t_lo = self.extreme[:, 0, i] * c, self.extreme[:, 1, i] * c
             hi, lo = self._collapse(t_hi, np.maximum), self._collapse(t_lo, np.minimum)
             if np.isnan(hi).any() or np.isnan(lo).any():
-                out[name] = _peaks(self._rows(0, self.samples.shape[0], None)[name], times)
+                out[name] = column_peaks(self._rows(0, self.samples.shape[0], None)[name], times)
                 continue
             neg = -lo > hi
             # the first row tile holding the extreme; the first row in it is looked up below
@@ -418,19 +421,10 @@ def continuous_derivatives(rep: Continuous, times: np.ndarray) -> dict[str, np.n
     return {name: np.asarray(rep(times, order)) for name, order in DERIVATIVES}
 
 
-def _peaks(values: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Largest |value| per column and its time, without an |values| temporary."""
-    hi = values.max(axis=0)
-    lo = values.min(axis=0)
-    neg = -lo > hi
-    where = np.where(neg, np.argmin(values, axis=0), np.argmax(values, axis=0))
-    return np.where(neg, -lo, hi), times[where]
-
-
 def violations(times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np.ndarray],
                limits: JointLimits | None, columns: tuple[str, ...], *,
                peaks: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> list[Violation]:
-    """Every limit a trajectory breaks (limits per joint, repeated over a batch's columns).
+    """Every limit a trajectory breaks, with its intervals (limits per joint, repeated over a batch's columns).
 
     Parameters
     ----------
@@ -442,35 +436,13 @@ def violations(times: np.ndarray, samples: np.ndarray, derivatives: dict[str, np
         The joint name of every column.
     peaks : dict, optional
         Precomputed ``quantity -> (peak, time)`` per column.
+
+    Returns
+    -------
+    list of Violation
+        See :func:`minjerk_cli.core.violations.find_violations`.
     """
-    return _violations(times, samples, derivatives, limits, columns, peaks=peaks)
-
-
-def _violations(times, samples, derivatives, limits, columns, *, peaks=None, extrema=None) -> list[Violation]:
-    """:func:`violations`, with the samples' column maxima and minima when already known."""
-    if limits is None:
-        return []
-    k = samples.shape[1]
-    reps = k // limits.velocity.size
-    out: list[Violation] = []
-    pmax, pmin = np.tile(limits.position_max, reps), np.tile(limits.position_min, reps)
-    if np.isfinite(pmax).any() or np.isfinite(pmin).any():
-        hi, lo = extrema if extrema is not None else (samples.max(axis=0), samples.min(axis=0))
-        for c in np.flatnonzero(hi > pmax):
-            t = times[int(np.argmax(samples[:, c]))]
-            out.append(Violation(columns[c], "position", float(hi[c]), float(pmax[c]), float(t), int(c)))
-        for c in np.flatnonzero(lo < pmin):
-            t = times[int(np.argmin(samples[:, c]))]
-            out.append(Violation(columns[c], "position", float(lo[c]), float(pmin[c]), float(t), int(c)))
-    for quantity in SCALING:
-        bound = np.tile(getattr(limits, quantity), reps)
-        if not np.isfinite(bound).any():
-            continue
-        peak, when = peaks[quantity] if peaks is not None else _peaks(derivatives[quantity], times)
-        for c in np.flatnonzero(peak > bound):
-            out.append(Violation(columns[c], quantity, float(peak[c]), float(bound[c]), float(when[c]), int(c)))
-    out.sort(key=lambda v: (v.column, ("position", *SCALING).index(v.quantity)))
-    return out
+    return find_violations(times, samples, derivatives, limits, columns, peaks=peaks)
 
 
 def score_samples(
@@ -549,8 +521,9 @@ def score_samples(
         position_max=pos_hi,
         span=problem.values.max(axis=0) - problem.values.min(axis=0),
         derivatives_from="continuous" if continuous is not None else "differences",
-        violations=_violations(times, samples, derivatives, problem.knots.limits, problem.column_names,
-                               peaks=peaks, extrema=(pos_hi, pos_lo)),
+        violations=find_violations(times, samples, derivatives, problem.knots.limits, problem.column_names, peaks=peaks,
+                                   extrema=(pos_hi, pos_lo), derive=lambda cols: differences(samples[:, cols], h)),
+        make_certificate=None if continuous is None else partial(certificate, continuous),
     )
 
 

@@ -5,8 +5,11 @@ new times.  Sampled trajectories (network, exact, tolerance, soft, or a CSV
 from another planner) are interpolated with a C4 quintic spline through
 every sample (scipy.interpolate.make_interp_spline, k = 5): with zero end
 velocity and acceleration when the trajectory is at rest at both ends (as
-every minjerk plan is), otherwise with scipy's not-a-knot ends.  No
-printing, no CLI imports.
+every minjerk plan is), otherwise with scipy's not-a-knot ends.  The input
+samples need not be evenly spaced: a logged trajectory's timestamp jitter
+(or any increasing times) is interpolated at the times as given, and a
+duration within :data:`JITTER_SLACK` of an output period of a whole number
+of periods counts as that number.  No printing, no CLI imports.
 """
 
 from __future__ import annotations
@@ -15,16 +18,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from minjerk_cli.core.nonuniform import time_steps
 from minjerk_cli.errors import InputError
 from minjerk_cli.model.problem import clean_times
 from minjerk_cli.model.score import DERIVATIVES
 
-__all__ = ["GRID_RTOL", "MAX_OUTPUT_SAMPLES", "REST_RTOL", "Resampled", "SampleSpline", "output_times", "resample"]
+__all__ = ["GRID_RTOL", "JITTER_SLACK", "MAX_OUTPUT_SAMPLES", "REST_RTOL", "Resampled", "SampleSpline",
+           "output_times", "resample"]
 
 #: Relative tolerance for a duration being a whole number of output periods.
 GRID_RTOL = 1e-9
 #: Most output samples we will allocate (about 8 GB at 6 joints with derivatives).
 MAX_OUTPUT_SAMPLES = 50_000_000
+#: For input samples with unequal steps: how far, in output periods (and at most the input's
+#: jitter), the start may be from 0 and the duration from a whole number of periods.
+JITTER_SLACK = 0.01
 
 
 @dataclass(eq=False)
@@ -50,14 +58,23 @@ class Resampled:
     period: float
 
 
-def output_times(start: float, stop: float, period: float, option: str = "output_period") -> np.ndarray:
-    """``start, start + p, ..., stop``; ``stop - start`` must be a whole number of periods."""
+def output_times(start: float, stop: float, period: float, option: str = "output_period",
+                 slack: float = 0.0) -> np.ndarray:
+    """``start, start + p, ..., stop``; ``stop - start`` must be a whole number of periods (within ``slack`` [s]).
+
+    Examples
+    --------
+    >>> output_times(0.0, 0.003, 0.001).tolist()
+    [0.0, 0.001, 0.002, 0.003]
+    >>> output_times(0.0, 0.0030000001, 0.001, slack=2e-7).tolist()
+    [0.0, 0.001, 0.002, 0.003]
+    """
     if not (np.isfinite(period) and period > 0):
         raise InputError(f"{option}: must be a positive number of seconds, got {period!r}")
     span = stop - start
     count = span / period
     whole = round(count)
-    if whole < 1 or abs(count - whole) > GRID_RTOL * max(1.0, count):
+    if whole < 1 or abs(count - whole) > max(GRID_RTOL * max(1.0, count), slack / period):
         # the controller period is fixed: suggest durations that are whole numbers of it
         below, above = max(1, int(np.floor(count))), int(np.ceil(count))
         hint = " or ".join(f"{float(f'{k * period:.12g}'):g} s" for k in sorted({below, above}))
@@ -148,7 +165,14 @@ def resample(times: np.ndarray, samples: np.ndarray, period: float, continuous=N
     -------
     Resampled
     """
-    out_t = output_times(float(times[0]), float(times[-1]), float(period), option)
+    start, slack, unequal = float(times[0]), 0.0, None
+    if continuous is None and len(times) >= 2 and np.all(np.diff(times) > 0):
+        steps = time_steps(np.asarray(times, dtype=float))
+        if not steps.uniform:
+            slack = min(steps.jitter, JITTER_SLACK * float(period))
+            start = 0.0 if abs(start) <= slack else start
+            unequal = f"; input steps unequal: median {steps.median:.6g} s, jitter {steps.jitter:.3g} s"
+    out_t = output_times(start, float(times[-1]), float(period), option, slack)
     if continuous is not None:
         rep, method = continuous, f"continuous form of the {what or 'method'} evaluated at the output times"
     else:
@@ -164,4 +188,11 @@ def resample(times: np.ndarray, samples: np.ndarray, period: float, continuous=N
         shared = (np.abs(index * h + times[0] - out_t) <= 1e-9 * h) & (index >= 0) & (index < times.size)
         if np.allclose(np.diff(times), h, rtol=1e-9, atol=0):
             values[shared] = samples[index[shared]]
+        elif unequal is not None:
+            method += unequal
+            at = np.clip(np.searchsorted(times, out_t), 0, len(times) - 1)
+            hit = np.asarray(times)[at] == out_t
+            # the first and the last sample are the ends, however their timestamps jitter
+            hit[[0, -1]], at[[0, -1]] = True, [0, len(times) - 1]
+            values[hit] = samples[at[hit]]
     return Resampled(times=out_t, samples=values, derivatives=derivs, method=method, period=float(period))

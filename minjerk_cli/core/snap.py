@@ -211,7 +211,7 @@ def snap_nearest(knots: Knots) -> tuple[Knots, np.ndarray]:
         check_spacing(index, times, h, knots.source, "times")
     except InputError as exc:
         raise InputError(f"{exc} (after moving each knot to its nearest sample); use a smaller sample_period or a "
-                         "method that takes knots anywhere (quintic, trig)", keyword="snap_times") from None
+                         "method with a continuous form, which takes knots anywhere", keyword="snap_times") from None
     return knots.with_times(times), times - knots.times
 
 

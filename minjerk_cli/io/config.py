@@ -139,6 +139,17 @@ SCHEMA: dict[str, dict[str, Param]] = {
                         "in docs/limits.md; osqp and proxsuite if installed)",
                         choices=("clarabel", "osqp", "proxsuite")),
     },
+    "torque_change": {
+        "jerk_weight": Param(0.01, "rho: the torque-change method minimizes 1/2 int |dtau/dt|^2 + mu 1/2 int |jerk|^2 "
+                             "with mu = rho C_tau / C_jerk of the minimum-jerk plan; 0 only when asked (ill-posed where "
+                             "a joint barely changes any torque, docs/dynamics.md)", minimum=0.0),
+        "starts": Param(1, "how many starts: the quintic's knot velocities and accelerations, then perturbed ones "
+                        "(the paper's annealing restarts); the best is kept and the spread between them reported; 1 to 100",
+                        minimum=1, maximum=100),
+        "start_scale": Param(0.5, "size of a further start's Gaussian perturbation, times each joint's largest knot "
+                             "velocity and acceleration", minimum=0.0, maximum=100.0),
+        "start_seed": Param(0, "random seed for the perturbed starts (>= 0)", minimum=0),
+    },
     "soft": {
         "knot_weight": Param(
             1.0,

@@ -19,6 +19,7 @@ from minjerk_cli.errors import InputError
 from minjerk_cli.io.files import read_text
 from minjerk_cli.io.limits import with_robot_limits
 from minjerk_cli.io.ros import is_joint_trajectory, read_joint_trajectory
+from minjerk_cli.io.urdf_dynamics import has_inertials, read_robot_model
 from minjerk_cli.io.yaml import load
 from minjerk_cli.messages import brief, clip
 from minjerk_cli.model.grid import finish_times
@@ -26,11 +27,11 @@ from minjerk_cli.model.knots import Knots, KnotStates, parse_tolerance
 from minjerk_cli.model.limits import parse_limits
 from minjerk_cli.model.validate import check_joint_names, check_magnitude, number, number_row
 
-__all__ = ["WAYPOINT_STATES", "load_knots", "parse_yaml"]
+__all__ = ["WAYPOINT_STATES", "load_knots", "parse_yaml", "with_robot_model"]
 
 _TOP_LEVEL_KEYS = (
     "name", "description", "units", "joints", "sample_period", "duration",
-    "times", "knots", "tolerance", "limits", "start", "end", "urdf", "joint_limits", "states",
+    "times", "knots", "tolerance", "limits", "start", "end", "urdf", "joint_limits", "states", "dynamics",
 )
 
 #: What to do with the velocities and accelerations of a JointTrajectory's interior points.
@@ -48,7 +49,8 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     doc = parse_yaml(read_text(path), source)
     if is_joint_trajectory(doc):
         table = _load_ros(path, h_override, t_override, units_override)
-        return with_robot_limits(_point_states(table, waypoint_states), **described)
+        return with_robot_model(with_robot_limits(_point_states(table, waypoint_states), **described),
+                                described.get("urdf"))
     if not isinstance(doc, dict):
         raise InputError(f"{source}: expected a mapping with keys joints, sample_period, duration or times, knots")
     if isinstance(doc.get("joint_limits"), dict) and "knots" not in doc:
@@ -110,7 +112,7 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
     )
     described, outside = _named_descriptions(doc, path, described)
     try:
-        return with_robot_limits(table, **described)
+        return with_robot_model(with_robot_limits(table, **described), described.get("urdf"), doc.get("dynamics"))
     except InputError as exc:
         # a description outside the knot file's folder: say it failed, but quote nothing of it
         named = next((described[k] for k in outside if str(exc).startswith(str(described[k]))), None)
@@ -120,6 +122,21 @@ def _load_yaml(path: Path, h_override: float | None, t_override: float | None,
         raise InputError.at(source, key, f"{brief(doc[key], 40)} is not a usable {key.replace('_', ' ')} file (it is "
                             f"outside the knot file's folder, so its contents are not quoted; give it as the {key} "
                             "argument to see why)", keyword=key) from None
+
+
+def with_robot_model(table: Knots, urdf: str | Path | None, dynamics: dict | None = None) -> Knots:
+    """The table with the arm's dynamics model when its URDF has link inertias (else as it is).
+
+    A ``dynamics:`` section needs such a URDF: it says what a URDF cannot hold (armature, gravity, payload).
+    """
+    if urdf is None or not has_inertials(urdf):
+        if dynamics is not None:
+            where = "no urdf: is given" if urdf is None else f"{urdf} has no <inertial> elements"
+            raise InputError.at(table.source, "dynamics", f"describes the arm's dynamics, but {where}; give a URDF "
+                                                          "with link inertias", keyword="urdf")
+        return table
+    robot = read_robot_model(urdf, joints=table.joints, dynamics=dynamics, dynamics_source=table.source)
+    return replace(table, robot=robot)
 
 
 def _named_descriptions(doc: dict, path: Path, described: dict) -> tuple[dict, list[str]]:
@@ -322,7 +339,8 @@ def load_knots(
     if suffix in (".yaml", ".yml"):
         table = _load_yaml(path, sample_period, duration, units, described, waypoint_states)
     elif suffix == ".csv":
-        table = with_robot_limits(_load_csv(path, sample_period, duration, units, default_duration), **described)
+        table = with_robot_model(with_robot_limits(_load_csv(path, sample_period, duration, units, default_duration),
+                                                   **described), urdf)
     else:
         table = None
     if table is not None:

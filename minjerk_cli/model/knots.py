@@ -21,6 +21,7 @@ from minjerk_cli.errors import InputError
 from minjerk_cli.messages import brief
 from minjerk_cli.model.grid import check_spacing, finish_times, grid_indices, grid_issue, grid_times
 from minjerk_cli.model.limits import JointLimits, check_limit_arrays, parse_limits
+from minjerk_cli.model.robot import RobotModel
 from minjerk_cli.model.validate import check_joint_names, check_magnitude, number, number_row, time_list, value_table
 
 __all__ = ["BoundaryState", "KnotStates", "Knots", "parse_knot_states", "parse_state", "parse_tolerance"]
@@ -156,6 +157,7 @@ class Knots:
     limit_sources: dict | None = None
     states: KnotStates | None = None
     notes: tuple[str, ...] = ()
+    robot: RobotModel | None = None
 
     def __post_init__(self) -> None:
         src = str(self.source)
@@ -193,6 +195,12 @@ class Knots:
         if self.states is not None:
             put(self, "states", parse_knot_states(self.states, n_knots, joints, src))
         put(self, "notes", tuple(str(n) for n in self.notes))
+        if self.robot is not None:
+            if not isinstance(self.robot, RobotModel):
+                raise InputError.at(src, "robot", f"expected a RobotModel (mj.read_robot_model), got "
+                                                  f"{type(self.robot).__name__}")
+            if tuple(self.robot.names) != joints:
+                put(self, "robot", self.robot.with_columns(joints))
 
     @property
     def n_knots(self) -> int:

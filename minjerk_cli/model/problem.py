@@ -123,11 +123,15 @@ class Problem:
     columns : ndarray, shape (L, K)
         Knot values of every column [units]: the table's values, or a batch
         of B tables (K = B J).
+    sample_times : ndarray, shape (N+1,), optional
+        The samples' own times when they are not ``k h`` (a logged CSV with
+        unequal steps, scored at its times); :attr:`times` returns them.
     """
 
     knots: Knots
     knot_index: np.ndarray
     columns: np.ndarray
+    sample_times: np.ndarray | None = None
 
     @classmethod
     def from_knots(cls, knots: Knots, values: np.ndarray | None = None, anywhere: bool = False) -> Problem:
@@ -203,6 +207,8 @@ class Problem:
         and a divide by a power of ten) gives the double nearest 0.003, so a
         CSV shows the times as the user wrote them.
         """
+        if self.sample_times is not None:
+            return self.sample_times
         grid = np.arange(self.n + 1, dtype=np.float64)
         grid *= self.h
         return clean_times(grid, self.n * self.h)
@@ -224,7 +230,7 @@ class Problem:
             raise IndexError(f"time_at: sample indices must be integers, got {index.dtype}")
         if index.min() < -(self.n + 1) or index.max() > self.n:
             raise IndexError(f"time_at: a sample index outside -{self.n + 1}..{self.n}")
-        if "times" in self.__dict__:
+        if "times" in self.__dict__ or self.sample_times is not None:
             return self.times[index]
         index = np.where(index < 0, index + self.n + 1, index)  # as an array counts from the end
         return clean_times(index.astype(np.float64) * self.h, self.n * self.h)

@@ -18,6 +18,7 @@ from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.result import Diagnostics, Result
 from minjerk_cli.model.score import Score
+from minjerk_cli.model.torques import TorqueScore
 from minjerk_cli.resources import available_memory
 
 __all__ = ["FitInfo", "RetimeInfo", "SnapInfo", "Trajectory"]
@@ -126,6 +127,9 @@ class Trajectory:
     retimed : RetimeInfo or None
     snapped : SnapInfo or None
         How the knots were moved onto the grid (``snap_times=True``).
+    torques : TorqueScore or None
+        The joint torques at the samples, their peaks against the effort
+        limits and the torque-change cost, when the table has a dynamics model.
     knots_file : str or None
     batch : int or None
         B for a batch of tables planned together, None for one table.
@@ -152,6 +156,7 @@ class Trajectory:
     batch: int | None = None
     retimed: RetimeInfo | None = None
     snapped: SnapInfo | None = None
+    torques: TorqueScore | None = None
     #: The derivatives when known at construction (a continuous form's); else made by :attr:`derivatives`.
     known_derivatives: dict[str, np.ndarray] | None = field(default=None, repr=False)
     make_derivatives: Callable[[], dict[str, np.ndarray]] | None = field(default=None, repr=False)

@@ -31,7 +31,7 @@ MANIFEST_NAME = ".minjerk-manifest.json"
 
 _MANIFEST_FORMAT = 1
 #: The files minjerk writes into an output folder (the plots are named after the joints).
-_OUTPUT_NAMES = re.compile(r"(trajectory\.csv|trajectory\.ros\.yaml|report\.json|knots_(fitted|retimed)\.yaml"
+_OUTPUT_NAMES = re.compile(r"(trajectory\.csv|torques\.csv|trajectory\.ros\.yaml|report\.json|knots_(fitted|retimed)\.yaml"
                            r"|(compare|sweep)\.(csv|json)|[^/\\]+\.png)")
 
 

@@ -16,9 +16,12 @@ from minjerk_cli.model.limits import JointLimits
 from minjerk_cli.model.trajectory import Trajectory
 
 if TYPE_CHECKING:
-    from minjerk_cli.model.score import Score, Violation
+    from minjerk_cli.model.score import Certificate, Score, Violation
 
-__all__ = ["METRIC", "build_report", "joint_entries", "limits_entry", "report", "violation_entry"]
+__all__ = ["METRIC", "build_report", "certificate_entry", "joint_entries", "limits_entry", "report",
+           "violation_entry"]
+
+_DERIVED = ("velocity", "acceleration", "jerk")
 
 METRIC = "discrete jerk cost 1/2 sum (S_i/(2h^3))^2 h [units^2/s^5]"
 CONTROLLER_METRIC = ("controller jerk cost 1/2 sum (Delta^3 theta_i/h^3)^2 h over the written samples, "
@@ -39,8 +42,67 @@ def limits_entry(limits: JointLimits | None, joints: tuple[str, ...]) -> dict | 
 
 
 def violation_entry(v: Violation) -> dict:
-    """One violation as JSON."""
-    return {"joint": v.joint, "quantity": v.quantity, "peak": v.peak, "limit": v.limit, "time": seconds(v.time)}
+    """One violation as JSON: its worst sample and every interval of samples beyond the limit.
+
+    Examples
+    --------
+    >>> from minjerk_cli.model.score import Interval, Violation
+    >>> e = violation_entry(Violation("j1", "velocity", 3.0, 2.0, 0.4, 0, (Interval(0.3, 0.5, 3.0, 0.4),), 1))
+    >>> e["intervals"], e["interval_count"]
+    ([{'start': 0.3, 'end': 0.5, 'peak': 3.0, 'time': 0.4, 'limit': 2.0}], 1)
+    """
+    return {"joint": v.joint, "quantity": v.quantity, "peak": v.peak, "limit": v.limit, "time": seconds(v.time),
+            "intervals": [{"start": seconds(i.start), "end": seconds(i.end), "peak": i.peak, "time": seconds(i.time),
+                           "limit": v.limit} for i in v.intervals],
+            "interval_count": v.interval_count}
+
+
+def _ratio(value: float, bound: float) -> float | None:
+    return float(value / bound) if np.isfinite(bound) and bound > 0 else None
+
+
+def _position_ratio(low: float, high: float, lo: float, hi: float) -> float | None:
+    """The reach of the range beyond its middle towards the nearer bound, over the bound's (1 on the bound).
+
+    The middle is that of the limits, or of the trajectory's own range when one side is open.
+    """
+    if not (np.isfinite(lo) or np.isfinite(hi)):
+        return None
+    mid = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else 0.5 * (low + high)
+    ratios = []
+    for extreme, bound, sign in ((low, lo, -1.0), (high, hi, 1.0)):
+        if np.isfinite(bound):
+            reach = sign * (bound - mid)
+            ratios.append(1.0 if extreme == bound else sign * (extreme - mid) / reach if reach > 0 else None)
+    # a bound at or past the middle with the extreme beyond it has no ratio; within says which
+    return None if None in ratios else float(max(ratios))
+
+
+def certificate_entry(cert: Certificate, limits: JointLimits | None, joints: tuple[str, ...]) -> dict:
+    """The certificate as JSON: per joint the exact extrema of the continuous trajectory and their ratio to the limits.
+
+    ``ratio`` is the largest |value| over its limit (``None`` without a
+    finite limit); for the position it is the reach beyond the middle of the
+    limits (of the trajectory's range when one side is open) towards the
+    nearer bound over the bound's, so ``ratio <= 1`` when the limits hold for
+    all t, as ``within`` says.
+    """
+    out = []
+    for j, name in enumerate(joints):
+        lo = float(limits.position_min[j]) if limits is not None else -np.inf
+        hi = float(limits.position_max[j]) if limits is not None else np.inf
+        low, high = float(cert.position_min[j]), float(cert.position_max[j])
+        entry: dict[str, Any] = {"name": name, "position": {
+            "min": low, "min_time": seconds(cert.position_min_time[j]), "max": high,
+            "max_time": seconds(cert.position_max_time[j]), "limit": [_num(lo), _num(hi)],
+            "ratio": _position_ratio(low, high, lo, hi), "within": bool(lo <= low and high <= hi)}}
+        for q in _DERIVED:
+            bound = float(getattr(limits, q)[j]) if limits is not None else np.inf
+            peak = float(cert.peak[q][j])
+            entry[q] = {"max": peak, "time": seconds(cert.peak_time[q][j]), "limit": _num(bound),
+                        "ratio": _ratio(peak, bound), "within": bool(peak <= bound)}
+        out.append(entry)
+    return {"method": cert.method, "pieces": cert.pieces, "joints": out}
 
 
 def joint_entries(score: Score, joints: tuple[str, ...]) -> list[dict]:
@@ -66,6 +128,11 @@ def joint_entries(score: Score, joints: tuple[str, ...]) -> list[dict]:
         })
         out.append(entry)
     return out
+
+
+def _at_own_times(grid: dict | None) -> bool:
+    """True for a trajectory CSV scored at its own unequal times (no sample period of its own)."""
+    return grid is not None and not grid["uniform"] and grid.get("timestamps") != "nominal"
 
 
 def _state(state) -> dict:
@@ -117,11 +184,14 @@ def build_report(traj: Trajectory) -> dict:
     p = traj.problem
     knots = traj.knots
     diag = traj.diagnostics
+    grid = diag.details.get("time_grid")  # a trajectory CSV's time steps
+    info = diag.to_dict(p.column_names)
+    info.pop("time_grid", None)
     report: dict[str, Any] = {
         "name": knots.name,
         "solver": traj.method,
         "units": knots.units,
-        "sample_period": p.h,
+        "sample_period": grid["median_step"] if _at_own_times(grid) else p.h,
         "duration": knots.duration,
         "samples": p.n + 1,
         "knots": p.n_knots,
@@ -138,8 +208,13 @@ def build_report(traj: Trajectory) -> dict:
             {name: {q: "knot file" for q, v in spec.items() if v is not None and v != [None, None]}
              for name, spec in (limits_entry(knots.limits, knots.joints) or {}).items()} or None),
         "violations": [violation_entry(v) for v in traj.score.violations],
-        "solver_info": diag.to_dict(p.column_names),
+        "solver_info": info,
     }
+    if grid is not None:
+        report["time_grid"] = grid
+    cert = traj.score.certificate
+    if cert is not None:
+        report["certificate"] = certificate_entry(cert, knots.limits, knots.joints)
     if not knots.at_rest:
         report["start"] = _state(knots.start)
         report["end"] = _state(knots.end)

@@ -18,7 +18,11 @@ from typing import Any
 
 from minjerk_cli.errors import NumericalError
 
-__all__ = ["check_finite", "compact", "printable", "to_csv", "to_markdown"]
+__all__ = ["INTERVAL_COLUMNS", "check_finite", "compact", "interval_rows", "printable", "to_csv", "to_markdown"]
+
+_LIMITED = ("position", "velocity", "acceleration", "jerk")
+#: The columns of :func:`interval_rows`.
+INTERVAL_COLUMNS = ("joint", "quantity", "limit", "from [s]", "to [s]", "worst", "at [s]")
 
 
 def printable(text: Any, limit: int | None = None) -> str:
@@ -46,6 +50,35 @@ def printable(text: Any, limit: int | None = None) -> str:
         keep = (limit - 1) // 2
         text = f"{text[:keep]}…{text[len(text) - (limit - 1 - keep):]}"
     return text
+
+
+def interval_rows(violations: Sequence[Any], limit: int | None = None) -> tuple[list[list[Any]], int]:
+    """One row per interval beyond a limit (:data:`INTERVAL_COLUMNS`), in the violations' order.
+
+    ``violations`` are :class:`~minjerk_cli.model.score.Violation` objects;
+    without intervals (a violation made by hand) the worst sample stands for
+    its own.  Returns the rows (at most ``limit``) and how many there are in all.
+
+    Examples
+    --------
+    >>> from minjerk_cli.model.score import Interval, Violation
+    >>> two = (Interval(0.3, 0.5, 3.0, 0.4), Interval(1.0, 1.1, 2.5, 1.1))
+    >>> v = Violation("j1", "velocity", 3.0, 2.0, 0.4, 0, two, 2)
+    >>> interval_rows([v])
+    ([['j1', 'velocity', 2.0, 0.3, 0.5, 3.0, 0.4], ['j1', 'velocity', 2.0, 1.0, 1.1, 2.5, 1.1]], 2)
+    """
+    rows: list[list[Any]] = []
+    total = 0
+    for v in violations:
+        if v.quantity not in _LIMITED:  # a marker (an output grid that could not be made), not a limit
+            continue
+        spans = ([(i.start, i.end, i.peak, i.time) for i in getattr(v, "intervals", ())]
+                 or [(v.time, v.time, v.peak, v.time)])
+        total += max(getattr(v, "interval_count", 0), len(spans))
+        for start, end, peak, time in spans:
+            if limit is None or len(rows) < limit:
+                rows.append([v.joint, v.quantity, v.limit, start, end, peak, time])
+    return rows, total
 
 
 def check_finite(columns: Sequence[str], rows: Sequence[Sequence[Any]], destination: str | None = None) -> None:

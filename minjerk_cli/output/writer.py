@@ -127,6 +127,8 @@ def write(traj: Trajectory, outdir: str | Path, *, plots: bool = True, ros: bool
     times, samples, derivs = traj.written(derivatives or (ros and ros_points == "samples"))
     with OutputFolder(outdir) as folder:
         write_trajectory(folder.path("trajectory.csv"), times, samples, table.joints, derivs if derivatives else None)
+        if traj.torques is not None:  # SI, whatever the table's units: N m (revolute), N (prismatic)
+            write_trajectory(folder.path("torques.csv"), traj.torques.times, traj.torques.torques, table.joints)
         if ros:
             write_ros(folder.path("trajectory.ros.yaml"), *ros_rows, table.joints, scale=scale)
         if traj.fit is not None or traj.retimed is not None:

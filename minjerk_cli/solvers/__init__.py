@@ -27,6 +27,7 @@ REGISTRY: dict[str, str] = {
     "trig": "minjerk_cli.solvers.trig",
     "tolerance": "minjerk_cli.solvers.tolerance",
     "soft": "minjerk_cli.solvers.soft",
+    "torque-change": "minjerk_cli.solvers.torque_change",
 }
 
 
@@ -57,7 +58,7 @@ def methods_with(capability: str) -> list[str]:
     Examples
     --------
     >>> methods_with("continuous")
-    ['quintic', 'trig']
+    ['quintic', 'trig', 'torque-change']
     """
     return [name for name in REGISTRY if getattr(get_solver(name).capabilities, capability)]
 

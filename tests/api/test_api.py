@@ -176,8 +176,10 @@ def test_options_are_checked_against_the_one_schema():
 
 def test_methods_declare_capabilities():
     m = mj.methods()
-    assert set(m) == {"quintic", "exact", "network", "trig", "tolerance", "soft"}
-    assert [n for n, s in m.items() if s.capabilities.continuous] == ["quintic", "trig"]
+    assert set(m) == {"quintic", "exact", "network", "trig", "tolerance", "soft", "torque-change"}
+    assert [n for n, s in m.items() if s.capabilities.continuous] == ["quintic", "trig", "torque-change"]
+    assert [n for n, s in m.items() if s.capabilities.keeps_limits] == ["quintic"]
+    assert [n for n, s in m.items() if s.capabilities.waypoint_states] == ["quintic"]
     assert [n for n, s in m.items() if s.capabilities.tolerance_bands] == ["quintic", "tolerance"]
     assert [n for n, s in m.items() if s.capabilities.progress] == ["network"]
 
@@ -189,7 +191,7 @@ def test_continuous_evaluation_and_a_clear_error_without_it():
     np.testing.assert_allclose(q(q.times), q.positions, rtol=0, atol=1e-12)
     np.testing.assert_allclose(q(q.times, derivative=1), q.derivatives["velocity"], rtol=0, atol=1e-12)
     with pytest.raises(mj.InputError, match=r"^the exact method has no continuous form; methods with one: "
-                                            r"quintic, trig"):
+                                            r"quintic, trig, torque-change"):
         mj.plan(k, method="exact")([1.0])
     with pytest.raises(mj.InputError, match=r"derivative: expected 0 \(position\) to 5, got 7"):
         q([1.0], derivative=7)

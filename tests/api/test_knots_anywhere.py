@@ -44,8 +44,8 @@ def test_the_continuous_methods_meet_off_grid_knots(method):
 def test_the_discrete_methods_refuse_off_grid_knots_with_a_hint(method):
     with pytest.raises(mj.InputError, match=r"^Knots: times\[1\]: knot 2 at t = 1\.23333333 s is not on the h = "
                                             rf"0\.001 s grid \(nearest samples 1\.233, 1\.234\); the {method} method "
-                                            r"needs its knots there: snap_times moves them, or quintic, trig take "
-                                            r"knots anywhere$") as err:
+                                            r"needs knots on it \(snap_times moves them; quintic, trig, torque-change "
+                                            r"take any time\)$") as err:
         mj.plan(off_grid_table(), method=method)
     assert err.value.keyword == "snap_times"
 
@@ -87,8 +87,8 @@ def test_knots_close_on_the_grid_plan_with_the_quintic_and_are_refused_by_the_ex
     assert not knots.on_grid
     assert mj.plan(knots).score.knot_error_max[0] == 0.0
     with pytest.raises(mj.InputError, match=r"are 2 sample\(s\) apart at h = 0\.05 s; knots must be at least 3 "
-                                            r"samples \(0\.15 s\) apart; or plan with a method that takes knots "
-                                            r"anywhere \(quintic, trig\)$"):
+                                            r"samples \(0\.15 s\) apart; quintic, trig, torque-change take any "
+                                            r"spacing$"):
         mj.plan(knots, method="exact")
 
 

@@ -220,7 +220,7 @@ BAD_TABLES = {
     "times_off_the_grid": (
         dict(timing="times: [0, 1.55, 2.0]"),
         r"times\[1\]: knot 2 at t = 1\.55 s is not on the h = 0\.1 s grid \(nearest samples 1\.5, 1\.6\); the "
-        r"exact method needs its knots there: snap_times moves them, or quintic, trig take knots anywhere "
+        r"exact method needs knots on it \(snap_times moves them; quintic, trig, torque-change take any time\) "
         r"\(option --snap-times\)$"),
     "unknown_top_level_key": (
         dict(extra=("colour: red",)),
@@ -378,7 +378,7 @@ CONFIG_ERRORS = {
         r"{cfg}: network\.stepp: unknown key; keys of network: integrator, step, constraint_weight"),
     "unknown_section_in_file": (
         "netwrk:\n  step: 0.1\n", [],
-        r"{cfg}: netwrk: unknown section; known sections: exact, network, annealing, limits, soft"),
+        r"{cfg}: netwrk: unknown section; known sections: exact, network, annealing, limits, torque_change, soft"),
     "bad_type_in_file": (
         "annealing:\n  restarts: many\n", [],
         r"{cfg}: annealing\.restarts: expected a number, got 'many'"),
@@ -387,7 +387,7 @@ CONFIG_ERRORS = {
         r"{cfg}: network: expected a mapping of keys, got 3"),
     "file_not_a_mapping": (
         "- network\n", [],
-        r"{cfg}: expected a mapping of sections \(exact, network, annealing, limits, soft\)"),
+        r"{cfg}: expected a mapping of sections \(exact, network, annealing, limits, torque_change, soft\)"),
     "invalid_yaml_file": (
         "network: [\n", [],
         r"{cfg}: invalid YAML: line \d+, column \d+: "),
@@ -396,7 +396,7 @@ CONFIG_ERRORS = {
         r"--set: network\.stepp: unknown key; keys of network: integrator, step,"),
     "unknown_section_in_set": (
         None, ["--set", "netwrk.step=1"],
-        r"--set: netwrk: unknown section; known sections: exact, network, annealing, limits, soft"),
+        r"--set: netwrk: unknown section; known sections: exact, network, annealing, limits, torque_change, soft"),
     "set_without_value": (
         None, ["--set", "network.step"],
         r"--set 'network\.step': expected section\.key=value, e\.g\. network\.step=0\.001"),
@@ -485,7 +485,7 @@ def test_csv_without_sample_period(write_file, tmp_path):
      r"header: column 2 has no name"),
     ("time,a\n0,0\n1.05,1\n2,2\n", ["--sample-period", "0.1"],
      r"times\[1\]: knot 2 at t = 1\.05 s is not on the h = 0\.1 s grid \(nearest samples 1, 1\.1\); the exact "
-     r"method needs its knots there"),
+     r"method needs knots on it"),
 ], ids=["no-duration", "time-and-duration", "ragged", "non-numeric", "nan", "one-row", "no-joints",
         "blank-header", "off-grid"])
 def test_bad_csv(text, args, pattern, write_file, tmp_path):

@@ -35,8 +35,8 @@ def test_the_exact_method_refuses_them_with_a_hint_and_snap_times_plans_them(tmp
     r = invoke(["plan", OFF_GRID_ROS, "--sample-period", "0.001", "--solver", "exact", "--no-plots", "--out",
                 tmp_path / "refused"])
     assert r.exit_code == 2 and len(r.stderr.splitlines()) == 1
-    assert re.search(r"the exact method needs its knots there: snap_times moves them, or quintic, trig take knots "
-                     r"anywhere \(option --snap-times\)$", r.stderr.strip())
+    assert re.search(r"the exact method needs knots on it \(snap_times moves them; quintic, trig, torque-change take "
+                     r"any time\) \(option --snap-times\)$", r.stderr.strip())
     assert not (tmp_path / "refused").exists()
     r = invoke(["plan", OFF_GRID_ROS, "--sample-period", "0.001", "--solver", "exact", "--snap-times", "--no-plots",
                 "--out", tmp_path / "snapped"])

@@ -147,7 +147,7 @@ def bad_csvs(exact_puma, work) -> dict[str, Path]:
     missing.write_text("\n".join(",".join(line.split(",")[:-1]) for line in text) + "\n")
     uneven = work / "uneven.csv"
     rows = [line.split(",") for line in text]
-    rows[5][0] = "2.1"  # sample 4 at t = 2.1 instead of 2.0
+    rows[5][0] = "1.5"  # sample 4 at the time of sample 3: times that do not increase
     uneven.write_text("\n".join(",".join(r) for r in rows) + "\n")
     return {"missing": missing, "uneven": uneven, "good": out / "trajectory.csv"}
 
@@ -157,7 +157,7 @@ def bad_csvs(exact_puma, work) -> dict[str, Path]:
     ("no file", r"nope\.csv: file not found"),
     ("no criterion", r"give at least one criterion"),
     ("missing joint", r"missing_joint\.csv: header: no column for joint 'j6'"),
-    ("uneven grid", r"uneven\.csv: time: needs a uniform sample grid"),
+    ("times that do not increase", r"uneven\.csv: time: must increase: row 6 has t = 1\.5 s after t = 1\.5 s"),
     ("limits without limits", r"puma560\.yaml: limits: checking limits needs joint limits; the knot file sets none"),
     ("negative criterion", r"--max-knot-error: must be a number >= 0"),
 ])
@@ -166,7 +166,7 @@ def test_check_bad_input_exits_2(case, pattern, bad_csvs, work):
         "no file": [work / "nope.csv", "--knots", PUMA, "--max-cost", "1"],
         "no criterion": [bad_csvs["good"], "--knots", PUMA],
         "missing joint": [bad_csvs["missing"], "--knots", PUMA, "--max-cost", "1e9"],
-        "uneven grid": [bad_csvs["uneven"], "--knots", PUMA, "--max-cost", "1e9"],
+        "times that do not increase": [bad_csvs["uneven"], "--knots", PUMA, "--max-cost", "1e9"],
         "limits without limits": [bad_csvs["good"], "--knots", PUMA, "--limits"],
         "negative criterion": [bad_csvs["good"], "--knots", PUMA, "--max-knot-error", "-1"],
     }[case]

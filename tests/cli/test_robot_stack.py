@@ -185,7 +185,8 @@ def test_check_limits_fails_naming_joint_quantity_time_and_value(limited):
     r = run(["check", out / "trajectory.csv", "--knots", PUMA, "--urdf", URDF, "--limits"], work)
     assert r.returncode == 1, r.stderr
     line = next(line for line in r.stdout.splitlines() if ": j3: velocity " in line)
-    m = re.search(r"j3: velocity ([\d.]+) at t = ([\d.]+) s breaks the limit 20\.0535$", line)
+    m = re.search(r"j3: velocity ([\d.]+) at t = ([\d.]+) s breaks the limit 20\.0535( over \S+ to \S+ s| in \d+ "
+                  r"intervals: .*)$", line)
     assert m, line
     # check scores the CSV's samples (differences), plan the continuous form: the same peak, nearly
     j3 = next(v for v in report["violations"] if v["joint"] == "j3" and v["quantity"] == "velocity")

@@ -82,7 +82,7 @@ def reference_kkt(times, values, velocity, acceleration):
 def _jerk_cost(spline: QuinticSpline, times: np.ndarray) -> float:
     nodes, weights = np.polynomial.legendre.leggauss(6)
     total = 0.0
-    for a, b in zip(times[:-1], times[1:]):
+    for a, b in zip(times[:-1], times[1:], strict=True):
         t = (a + b) / 2 + (b - a) / 2 * nodes
         total += 0.5 * (b - a) / 2 * np.sum(weights * spline(t, 3)[:, 0] ** 2)
     return total
@@ -110,7 +110,7 @@ def test_the_cost_is_the_least_among_trajectories_with_those_states():
         assert traj.score.cost_continuous[j] == pytest.approx(cost, rel=1e-9)
         t = knots.times[0] + np.array([0.3, 1.9, 4.2])
         piece = np.searchsorted(knots.times, t) - 1
-        ref = np.array([np.polyval(coef[p][::-1], tt - knots.times[p]) for p, tt in zip(piece, t)])
+        ref = np.array([np.polyval(coef[p][::-1], tt - knots.times[p]) for p, tt in zip(piece, t, strict=True)])
         np.testing.assert_allclose(traj(t)[:, j], ref, atol=1e-9)
 
 

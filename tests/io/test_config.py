@@ -180,7 +180,7 @@ BAD_SETS = [
     ("network.constraint_weight=-1", r"network\.constraint_weight: must be positive, got -1$"),
     ("network.constraint_weight=[1, x]", r"network\.constraint_weight: expected a number, got 'x'$"),
     ("network.stepp=1", r"^sets: network\.stepp: unknown key; keys of network: integrator, step, "),
-    ("netwrk.step=1", r"^sets: netwrk: unknown section; known sections: exact, network, annealing, limits, soft$"),
+    ("netwrk.step=1", r"^sets: netwrk: unknown section; known sections: exact, network, annealing, limits, torque_change, soft$"),
     ("network.step", r"^sets 'network\.step': expected section\.key=value"),
     ("step=1", r"^sets 'step=1': expected section\.key=value"),
     ("network.a.b=1", r"^sets 'network\.a\.b=1': expected section\.key=value"),
@@ -200,7 +200,7 @@ def test_bad_set(assignment, pattern):
 BAD_FILES = {
     "unknown-key": ("network:\n  stepp: 1\n", r"^{path}: network\.stepp: unknown key; keys of network: "),
     "unknown-section": ("networks:\n  step: 1\n",
-                        r"^{path}: networks: unknown section; known sections: exact, network, annealing, limits, soft$"),
+                        r"^{path}: networks: unknown section; known sections: exact, network, annealing, limits, torque_change, soft$"),
     "section-not-mapping": ("network: [1, 2]\n", r"^{path}: network: expected a mapping of keys, got \[1, 2\]$"),
     "file-not-mapping": ("[network]\n", r"^{path}: expected a mapping of sections"),
     "int-not-whole": ("annealing:\n  restarts: 2.5\n", r"^{path}: annealing\.restarts: expected a whole number, got 2\.5$"),

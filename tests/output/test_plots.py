@@ -485,3 +485,38 @@ def test_compare_stays_legible_for_many_joints():
     assert height / rows >= 1.5, "rows squashed"
     assert height <= 2.2 * P.COMPARE_MAX_ROWS + 2
     assert width / (4 * -(-n // rows)) >= 2.5, "columns squashed"
+
+
+def test_every_interval_beyond_a_limit_is_shaded(data):
+    from minjerk_cli.model.score import Interval, Violation
+
+    step = float(data["times"][1] - data["times"][0])
+    two = Violation("j1", "velocity", 25.84, 20.0, 28.0, 0, (Interval(3.0, 6.0, 22.0, 4.5), Interval(26.0, 30.0, 25.84, 28.0)), 2)
+    as_json = {"joint": "j2", "quantity": "position", "time": 10.0, "peak": 30.0, "limit": 28.0,
+               "intervals": [{"start": 9.0, "end": 11.0, "peak": 30.0, "time": 10.0, "limit": 28.0}],
+               "interval_count": 1}
+    bare = SimpleNamespace(joint="j3", quantity="jerk", time=12.5, peak=9.0, limit=5.0)  # no intervals: its sample
+    jf, _ = joint_figure(data, limits=limits(velocity=(0, 20.0)), violations=[two, as_json, bare])
+    jf.update(0)
+    bands = [p.vertices[:, 0] for p in jf.shades["velocity"].get_paths()]
+    assert [(b.min(), b.max()) for b in bands] == [(3.0 - step / 2, 6.0 + step / 2), (26.0 - step / 2, 30.0 + step / 2)]
+    assert all(p.vertices[:, 1].min() == 0.0 and p.vertices[:, 1].max() == 1.0 for p in jf.shades["velocity"].get_paths())
+    assert jf.shades["velocity"].get_transform() is not None and not jf.shades["position"].get_paths()
+    assert "in 2 intervals" in jf.notes["velocity"].get_text()
+    jf.update(1)
+    assert [(p.vertices[:, 0].min(), p.vertices[:, 0].max()) for p in jf.shades["position"].get_paths()] == \
+        [(9.0 - step / 2, 11.0 + step / 2)]
+    assert not jf.shades["velocity"].get_paths() and "intervals" not in jf.notes["position"].get_text()
+    jf.update(2)
+    (only,) = jf.shades["jerk"].get_paths()
+    assert (only.vertices[:, 0].min(), only.vertices[:, 0].max()) == (12.5 - step / 2, 12.5 + step / 2)
+    # the overview shades the position intervals of each joint
+    overview = overview_figure(data, violations=[two, as_json])
+    shaded = [len(ax.collections) for ax in overview.axes if ax.get_visible()]
+    assert shaded[1] == 1 and shaded[0] == 0
+
+
+def test_the_legend_shows_the_band_with_the_marker(data):
+    viol = [SimpleNamespace(joint="j1", quantity="velocity", time=28.0, peak=25.84, limit=25.0)]
+    jf, _ = joint_figure(data, limits=limits(velocity=(0, 25.0)), violations=viol)
+    assert "limit exceeded" in [t.get_text() for t in jf.legend.get_texts()]

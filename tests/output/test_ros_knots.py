@@ -96,7 +96,7 @@ def test_off_grid_knots_with_states_play_back_exactly_too():
 @pytest.mark.parametrize("args, pattern", [
     (["--solver", "exact", "--format", "ros", "--ros-points", "knots"],
      r"ros_points: 'knots' plays back the continuous form between the knots; the exact method has none "
-     r"\(quintic, trig have\) \(option --ros-points\)$"),
+     r"\(quintic, trig, torque-change have\) \(option --ros-points\)$"),
     (["--ros-points", "knots"], r"--ros-points knots: the points of trajectory\.ros\.yaml; add --format ros$"),
     (["--format", "ros", "--ros-points", "every"], r"ros_points: expected one of samples, knots, got 'every'"),
 ])

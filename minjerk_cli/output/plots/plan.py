@@ -13,6 +13,10 @@ the ones built for speed:
   ``tight_layout``;
 * every series is validated and decimated once (:class:`_PlanData`) and
   shared by the joint figures and the overview.
+
+Every interval of samples beyond a limit is shaded across its panel (one
+collection per panel), from half a sample step before its first sample to
+half a step after its last, so a single sample shows as a thin band.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ __all__ = ["plot_plan"]
 _TRAJ_COLOR = "tab:blue"
 _LIMIT_COLOR = "tab:red"
 _ALERT = "#c00000"
+_SHADE_ALPHA = 0.14
 _NOT_CONVERGED = "(NOT CONVERGED)"
 
 
@@ -141,6 +146,8 @@ class _PlanData:
         self.unconverged = (flags + [False] * n_joints)[:n_joints]
         self._keep = _sample_index(self.times, self.knot_times)
         self._index: dict[str, list[np.ndarray]] = {}
+        steps = np.diff(self.times)
+        self.step = float(np.median(steps)) if steps.size and np.isfinite(steps).all() else 0.0
 
     def line(self, quantity: str, j: int) -> tuple[np.ndarray, np.ndarray]:
         """The decimated series of one joint (all joints decimated on first use)."""
@@ -148,6 +155,20 @@ class _PlanData:
             self._index[quantity] = _decimate_columns(self.series[quantity], MAX_POINTS, self._keep)
         idx = self._index[quantity][j]
         return self.times[idx], self.series[quantity][idx, j]
+
+    def spans(self, quantity: str, j: int) -> list[list[tuple[float, float]]]:
+        """The shaded bands (polygon vertices, x in seconds, y in axes fraction) of one panel's intervals."""
+        half = 0.5 * self.step
+        out = []
+        for v in self.violations.get(j, {}).get(quantity, []):
+            intervals = _field(v, "intervals") or ()
+            pairs = [(_number(_field(i, "start")), _number(_field(i, "end"))) for i in intervals]
+            if not pairs:  # a violation without intervals: its worst sample
+                pairs = [(_number(_field(v, "time")),) * 2]
+            for a, b in pairs:
+                if a is not None and b is not None:
+                    out.append([(a - half, 0.0), (b + half, 0.0), (b + half, 1.0), (a - half, 1.0)])
+        return out
 
     def marks(self, quantity: str, j: int) -> tuple[list[float], list[float], str]:
         """Violation markers (x, y) and the panel's warning text."""
@@ -169,7 +190,9 @@ class _PlanData:
             ys.append(y)
             limit = _number(_field(v, "limit"))
             bound = f" (limit {limit:.4g})" if limit is not None else ""
-            notes.append(f"{peak:.4g}{unit} at t = {t:g} s{bound}")
+            count = _number(_field(v, "interval_count"))
+            spread = f" in {int(count)} intervals" if count is not None and count > 1 else ""
+            notes.append(f"{peak:.4g}{unit} at t = {t:g} s{bound}{spread}")
         text = f"{quantity} limit exceeded" + (": " + "; ".join(notes) if notes else "")
         return xs, ys, textwrap.shorten(text, 120, placeholder=" …")
 
@@ -192,7 +215,7 @@ class _JointFigure:
         self.data = data
         self.fig = _new_figure(Figure, Canvas, self.WIDTH, self.HEIGHT)
         self.axes = list(self.fig.subplots(4, 1, sharex=True))
-        self.lines, self.limit_lines, self.marks, self.notes, self.ylabels = {}, {}, {}, {}, {}
+        self.lines, self.limit_lines, self.marks, self.notes, self.ylabels, self.shades = {}, {}, {}, {}, {}, {}
         self.dynamic = []  # drawn per joint, in this order, over the background
         self.targets = None
         kx, ky = _knot_segments(data.knot_times)
@@ -210,6 +233,8 @@ class _JointFigure:
 
     def _build_panel(self, ax, q: str, kx: np.ndarray, ky: np.ndarray) -> None:
         """The artists of one panel: static grid and knot lines, empty joint-dependent artists."""
+        from matplotlib.collections import PolyCollection
+
         ax.grid(True, color="0.88", lw=0.6)
         ax.set_axisbelow(True)
         ax.plot(kx, ky, color=_KNOT_LINE, lw=0.7, ls=(0, (2, 2)), transform=ax.get_xaxis_transform(), zorder=1)
@@ -225,7 +250,10 @@ class _JointFigure:
         self.ylabels[q] = ax.text(0.0, 0.5, _label(self.data.units, q), transform=_offset(ax, -40, 0), rotation=90,
                                   ha="center", va="bottom", fontsize=9.0, rotation_mode="anchor")
         _fixed_labels(ax, nbins=6)
-        self.dynamic += [ax.yaxis, self.limit_lines[q], self.lines[q]]
+        self.shades[q] = PolyCollection([], facecolors=_ALERT, alpha=_SHADE_ALPHA, edgecolors="none",
+                                        transform=ax.get_xaxis_transform(), zorder=0.8)
+        ax.add_collection(self.shades[q], autolim=False)
+        self.dynamic += [ax.yaxis, self.shades[q], self.limit_lines[q], self.lines[q]]
         if q == "position":
             self._build_knots(ax)
         self.dynamic += [self.marks[q], self.notes[q]]
@@ -276,7 +304,11 @@ class _JointFigure:
             handles.append(Line2D([], [], color=_LIMIT_COLOR, lw=1.0, ls="--"))
             labels.append("limit")
         if data.violations:
-            handles.append(Line2D([], [], ls="none", marker="X", ms=9, mfc=_ALERT, mec="white"))
+            from matplotlib.patches import Patch
+
+            # the band and the marker of the worst sample, as one entry
+            handles.append((Patch(facecolor=_ALERT, alpha=_SHADE_ALPHA, edgecolor="none"),
+                            Line2D([], [], ls="none", marker="X", ms=9, mfc=_ALERT, mec="white")))
             labels.append("limit exceeded")
         return self.fig.legend(handles, labels, loc="lower center", ncol=len(handles), frameon=False,
                                handlelength=2.2, columnspacing=1.4)
@@ -324,6 +356,7 @@ class _JointFigure:
             self.limit_lines[q].set_visible(bool(levels))
             mx, my, note = data.marks(q, j)
             self.marks[q].set_data(mx, my)
+            self.shades[q].set_verts(data.spans(q, j))
             extra = [data.knot_values[:, j]] if q == "position" else []
             if q == "position" and data.knot_targets is not None:
                 extra.append(data.knot_targets[:, j])
@@ -385,6 +418,12 @@ def _overview_figure(data: _PlanData, Figure, Canvas):
         ax.plot(kx, ky, color=_KNOT_LINE, lw=0.6, ls=(0, (2, 2)), transform=ax.get_xaxis_transform(), zorder=1)
         x, y = data.line("position", j)
         ax.plot(x, y, color=_TRAJ_COLOR, lw=1.3, zorder=3)
+        bands = data.spans("position", j)
+        if bands:
+            from matplotlib.collections import PolyCollection
+
+            ax.add_collection(PolyCollection(bands, facecolors=_ALERT, alpha=_SHADE_ALPHA, edgecolors="none",
+                                             transform=ax.get_xaxis_transform(), zorder=0.8), autolim=False)
         extra = [data.knot_values[:, j]]
         if data.knot_targets is not None:
             ax.plot(data.knot_times, data.knot_targets[:, j], ls="none", marker="o", ms=4, color="tab:orange",
