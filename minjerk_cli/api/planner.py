@@ -102,12 +102,10 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
         raise NumericalError(f"{knots.source}: the {method} method produced non-finite samples "
                              "(values too large for double precision?)")
     with np.errstate(over="ignore", invalid="ignore"):
-        # a continuous form's derivatives are what the score's peaks come from; the differences
-        # of a discrete result the score computes tile by tile itself, bit for bit as the
+        # no derivative arrays are made here: a continuous form's peaks come from its pieces, and the
+        # differences of a discrete result the score computes tile by tile itself, bit for bit as the
         # trajectory's derivatives will be when first asked for
-        derivatives = (metrics.continuous_derivatives(result.continuous, problem.times)
-                       if result.continuous is not None else None)
-        score = metrics.score(result, derivatives)
+        score = metrics.score(result)
     if not knots.on_grid:
         score = _knot_errors_at_times(score, result)
     torques = None
@@ -115,9 +113,9 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
         if values is not None:
             raise InputError("values: a batch is planned without torques; plan the tables one at a time",
                              keyword="values")
-        torques = torque_score(knots, problem.times, result.samples, derivatives or _differences(result),
-                               result.continuous)
-    return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=derivatives,
+        torques = torque_score(knots, problem.times, result.samples,
+                               None if result.continuous is not None else _differences(result), result.continuous)
+    return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=None,
                       config=config, knots_file=knots_file, batch=None if values is None else values.shape[0],
                       make_derivatives=lambda: _differences(result), continuous_methods=tuple(methods_with("continuous")),
                       torques=torques)
@@ -150,7 +148,10 @@ def _knot_errors_at_times(score, result):
 
 
 def _differences(result) -> dict[str, np.ndarray]:
+    """The trajectory's derivatives at its samples: the continuous form's, else Eq. (19)'s differences."""
     with np.errstate(over="ignore", invalid="ignore"):
+        if result.continuous is not None:
+            return metrics.continuous_derivatives(result.continuous, result.problem.times)
         return metrics.differences(result.samples, result.problem.h)
 
 

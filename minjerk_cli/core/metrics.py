@@ -460,10 +460,10 @@ def score_samples(
     problem : Problem
     samples : ndarray, shape (N+1, K)
     continuous : Continuous, optional
-        When given, derivatives and ``cost_continuous`` come from it.
+        When given, the peaks (exact, from its pieces' roots when it is piecewise polynomial) and
+        ``cost_continuous`` come from it.
     derivatives : dict, optional
-        Precomputed output of :func:`differences` or
-        :func:`continuous_derivatives` (to share with CSV writing).
+        Precomputed :func:`differences` or :func:`continuous_derivatives`.
     targets : ndarray, shape (L, K), optional
         Knot values to measure the errors against (default the problem's).
 
@@ -477,7 +477,9 @@ def score_samples(
     (True, True)
     """
     h = problem.h
-    if derivatives is None and continuous is not None:
+    # a piecewise polynomial's peaks are exact from the roots on its pieces: no derivative arrays on the grid
+    cert = certificate(continuous) if derivatives is None and continuous is not None else None
+    if cert is None and derivatives is None and continuous is not None:
         derivatives = continuous_derivatives(continuous, problem.times)
     times = _TimesOf(problem)  # the few times a peak or a violation needs, not all N+1
     values = problem.values if targets is None else targets
@@ -490,17 +492,11 @@ def score_samples(
             endpoint = {name: np.asarray(continuous(ends, order)) for name, order in DERIVATIVES}
         else:
             endpoint = scan.endpoints()
-        peaks = scan.peaks(times)
+        peaks = scan.peaks(times) if cert is None else {name: (cert.peak[name], cert.peak_time[name])
+                                                         for name, _ in DERIVATIVES}
         scale = 1.0 / h**3
         cost_controller = 0.5 * h * scale**2 * scan.figure("d3_sum")
-        max_d3sq = scan.figure("d3_max")
-        if not scan.count_d3:
-            peak_ctrl = np.zeros(k)
-        elif np.all((max_d3sq >= _SQUARE_EXACT) & (max_d3sq < np.inf)):
-            # sqrt(fl(x * x)) == |x| for every double whose square is normal and finite
-            peak_ctrl = np.sqrt(max_d3sq) * scale
-        else:
-            peak_ctrl = np.abs(_third_differences(samples, problem.knots.at_rest)).max(axis=0) * scale
+        peak_ctrl = _controller_peak(scan, samples, problem.knots.at_rest, scale)
         hi6, lo6 = scan.figure("d6_hi"), scan.figure("d6_lo")
         zigzag = np.where(-lo6 > hi6, -lo6, hi6) / 64.0 if scan.count_d6 else np.zeros(k)
         cost = 0.5 * h * scan.figure("s_sum") / (2.0 * h**3) ** 2
@@ -522,9 +518,32 @@ def score_samples(
         span=problem.values.max(axis=0) - problem.values.min(axis=0),
         derivatives_from="continuous" if continuous is not None else "differences",
         violations=find_violations(times, samples, derivatives, problem.knots.limits, problem.column_names, peaks=peaks,
-                                   extrema=(pos_hi, pos_lo), derive=lambda cols: differences(samples[:, cols], h)),
-        make_certificate=None if continuous is None else partial(certificate, continuous),
+                                   extrema=(pos_hi, pos_lo) if cert is None else (cert.position_max, cert.position_min),
+                                   derive=partial(_derive, problem, samples, continuous)),
+        make_certificate=None if continuous is None else partial(_known, cert) if cert else partial(certificate, continuous),
     )
+
+
+def _controller_peak(scan, samples: np.ndarray, rest: bool, scale: float) -> np.ndarray:
+    """Largest |third difference| / h^3 per column, from the scan's largest square where that is exact."""
+    max_d3sq = scan.figure("d3_max")
+    if not scan.count_d3:
+        return np.zeros(samples.shape[1])
+    if np.all((max_d3sq >= _SQUARE_EXACT) & (max_d3sq < np.inf)):
+        # sqrt(fl(x * x)) == |x| for every double whose square is normal and finite
+        return np.sqrt(max_d3sq) * scale
+    return np.abs(_third_differences(samples, rest)).max(axis=0) * scale
+
+
+def _known(cert):
+    return cert
+
+
+def _derive(problem: Problem, samples: np.ndarray, continuous: Continuous | None, cols: np.ndarray) -> dict:
+    """The derivatives of some columns on the grid, for the intervals of a limit they break."""
+    if continuous is None:
+        return differences(samples[:, cols], problem.h)
+    return {name: np.asarray(continuous(problem.times, order))[:, cols] for name, order in DERIVATIVES}
 
 
 def score(result: Result, derivatives: dict[str, np.ndarray] | None = None) -> Score:

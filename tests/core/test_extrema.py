@@ -62,7 +62,9 @@ def test_certificate_sees_a_peak_between_samples():
     k = mj.Knots(times=[0, 1, 2, 3], values=[[0.0], [10.0], [10.0], [0.0]], sample_period=0.05)
     traj = mj.plan(k)
     cert = traj.score.certificate
-    assert cert.peak["velocity"][0] > traj.score.peak["velocity"][0]  # the samples miss the top
+    on_grid = np.abs(traj.derivatives["velocity"][:, 0]).max()
+    assert cert.peak["velocity"][0] > on_grid  # the samples miss the top
+    assert traj.score.peak["velocity"][0] == cert.peak["velocity"][0]  # the score reports the top itself
     assert_certifies(cert, dense(traj))
 
 
