@@ -19,8 +19,17 @@ Measured, each N in its own child process so peak memory does not carry over:
 
 Plus ``minjerk --help`` (median of ``--help-runs``, after one warm-up run).
 
+``--dense L:M,...`` instead times the exact solve with dense knots (L knots, M
+samples per interval, 6 joints) side by side with a plain banded solve:
+``scipy.linalg.solveh_banded`` on the sample-basis normal equations (assembled
+with scipy.sparse from the stencil, outside the timing), and with the
+piecewise factorization forced; their answers are compared with the piecewise
+one in units of the knots' span.  ``exact.method = auto`` takes the sample
+basis where it is accurate (docs/exact_solver.md).
+
 Quick run:  python bench/bench_exact.py --sizes 1e3,1e4 --repeats 2 --cli-repeats 1
 Full run:   python bench/bench_exact.py
+Dense:      python bench/bench_exact.py --dense 50001:20,50001:19,50001:21 --repeats 7
 """
 
 from __future__ import annotations
@@ -156,6 +165,86 @@ def child(args: argparse.Namespace) -> None:
     json.dump(res, sys.stdout)
 
 
+def dense_child(n_knots: int, m: int, repeats: int, seed: int) -> None:
+    """Exact solve with dense knots against the plain banded solve (one child per case, JSON on stdout)."""
+    import numpy as np
+    import scipy.sparse as sp
+    from scipy.linalg import solveh_banded
+
+    import minjerk_cli as mj
+    from minjerk_cli.io.config import defaults
+    from minjerk_cli.model.problem import Problem
+    from minjerk_cli.solvers import exact
+
+    values = np.random.default_rng(seed).uniform(-90.0, 90.0, (n_knots, 6))
+    knots = mj.Knots(times=np.arange(n_knots) * m * 1e-3, values=values, sample_period=1e-3)
+    config = defaults()
+    problem = Problem.from_knots(knots)
+    # the plain solve: the normal equations of sum S_i^2 in the free samples, from the stencil
+    n = problem.n
+    rows = np.repeat(np.arange(n - 1), 4)
+    cols = np.clip(np.repeat(np.arange(1, n), 4) + np.tile([-2, -1, 1, 2], n - 1), 0, n)
+    d = sp.csr_matrix((np.tile([-1.0, 2.0, -2.0, 1.0], n - 1), (rows, cols)), shape=(n - 1, n + 1)).tocsc()
+    free, fixed_index = problem.free_index, problem.fixed_index
+    gram = (d[:, free].T @ d[:, free]).todia()
+    ab = np.zeros((5, free.size))
+    for k in range(5):
+        ab[4 - k, k:] = gram.diagonal(k)
+    rhs = -(d[:, free].T @ (d[:, fixed_index] @ problem.fixed_values))
+
+    def plain():
+        out = np.empty((n + 1, values.shape[1]))
+        out[fixed_index] = problem.fixed_values
+        out[free] = solveh_banded(ab, rhs)
+        return out
+
+    def solve(method):
+        config["exact"]["method"] = method
+        return exact.solve(Problem.from_knots(knots), config).samples
+
+    runs = {"auto": lambda: solve("auto"), "plain": plain, "piecewise": lambda: solve("piecewise")}
+    times = {name: [] for name in runs}
+    answers = {name: fn() for name, fn in runs.items()}  # warm-up
+    for _ in range(repeats):
+        for name, fn in runs.items():  # interleaved: the load is the same for all three
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    span = float(np.ptp(values, axis=0).max())
+    best = answers["piecewise"]
+    json.dump({"times": times, "sample_basis": exact.uses_sample_basis(problem),
+               "error": {name: float(np.abs(a - best).max() / span) for name, a in answers.items()}}, sys.stdout)
+
+
+def dense_main(args: argparse.Namespace) -> None:
+    print("## exact solve with dense knots, against a plain banded solve\n")
+    print("Command: `python " + " ".join([os.path.relpath(sys.argv[0], REPO)] + sys.argv[1:]) + "`\n")
+    print_machine()
+    rows = []
+    for case in args.dense.split(","):
+        n_knots, m = (int(x) for x in case.split(":"))
+        r = run_child([sys.executable, __file__, "--dense-child", f"{n_knots}:{m}", "--repeats", str(args.repeats),
+                       "--seed", str(args.seed)])
+        if r.returncode != 0:
+            rows.append([f"{n_knots:,}", m, "failed: " + r.stderr.strip().splitlines()[-1]] + ["-"] * 7)
+            continue
+        res = json.loads(r.stdout)
+        t = res["times"]
+        rows.append([f"{n_knots:,}", m, "sample basis" if res["sample_basis"] else "piecewise",
+                     f"{fmt_s(median(t['auto']))} / {fmt_s(min(t['auto']))}",
+                     f"{fmt_s(median(t['plain']))} / {fmt_s(min(t['plain']))}",
+                     f"{fmt_s(median(t['piecewise']))} / {fmt_s(min(t['piecewise']))}",
+                     f"{median(t['auto']) / median(t['plain']):.2f} / {min(t['auto']) / min(t['plain']):.2f}",
+                     f"{res['error']['auto']:.1e}", f"{res['error']['plain']:.1e}"])
+    print(table(["L", "M", "auto solves in", "exact (auto): median / min", "plain banded: median / min",
+                 "piecewise: median / min", "auto / plain: median / min", "auto error / span",
+                 "plain error / span"], rows))
+    print("\nexact = Problem.from_knots + solvers.exact.solve; plain = scipy.linalg.solveh_banded on the "
+          "sample-basis normal equations (assembled beforehand) and the samples array filled; errors against "
+          "the piecewise factorization, in units of the largest knot span; runs interleaved, "
+          f"{args.repeats} of each after a warm-up. Target: auto <= 1x plain, error <= 1e-9 of the span.")
+
+
 def _same_file(a: Path, b: Path) -> bool:
     import filecmp
 
@@ -244,11 +333,20 @@ def main() -> None:
     ap.add_argument("--help-only", action="store_true", help="only time `minjerk --help`")
     ap.add_argument("--breakdown", type=float, metavar="N",
                     help="instead: time the stages of one plan at N samples, in a child process")
+    ap.add_argument("--dense", metavar="L:M,...", help="instead: exact solves with dense knots (L knots, M samples "
+                    "apart) against a plain banded solve")
+    ap.add_argument("--dense-child", help=argparse.SUPPRESS)
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--breakdown-child", help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
     ap.add_argument("--tool-writer", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.dense_child:
+        dense_child(*(int(x) for x in args.dense_child.split(":")), args.repeats, args.seed)
+        return
+    if args.dense:
+        dense_main(args)
+        return
     if args.child:
         child(args)
         return

@@ -4,9 +4,11 @@
 #       minjerk plan KNOTS --set section.key=value
 
 exact:
-  # auto | piecewise | banded. auto = piecewise: kernel pieces per knot interval, accurate at
-  # any sampling rate. banded = Cholesky in the sample basis, allowed only up to 20 samples per
-  # knot interval (its condition number grows like M^6)
+  # auto | piecewise | banded. piecewise: kernel pieces per knot interval, accurate at any
+  # sampling rate. banded: Cholesky in the sample basis, allowed only up to 20 samples per knot
+  # interval (its condition number grows like M^6). auto = banded where it is accurate to 1e-10
+  # of the span (at most 20 samples per interval, no run of 50,000 samples without a fixed
+  # sample of each parity: docs/exact_solver.md), else piecewise
   method: auto
 
 network:

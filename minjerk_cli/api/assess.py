@@ -5,8 +5,11 @@ The core of ``minjerk report`` and ``minjerk check``: the same metrics as
 grid.  A CSV whose time steps are equal (within :data:`STEP_RTOL`) is scored
 on that uniform grid exactly as a plan is; one with jitter or uneven steps is
 scored at its own times (:mod:`minjerk_cli.core.nonuniform`), with the jitter
-in the report.  Only times that do not increase are refused.  No printing,
-no CLI imports.
+in the report.  Only times that do not increase are refused.  With a
+dynamics model (a URDF with link inertias) the CSV's torques are computed
+from the same derivative estimates as its peaks and limits
+(:func:`minjerk_cli.api.torques.torque_score`), so ``check`` can gate them
+against the effort limits.  No printing, no CLI imports.
 """
 
 from __future__ import annotations
@@ -16,15 +19,24 @@ from pathlib import Path
 
 import numpy as np
 
+from minjerk_cli.api.torques import torque_score
 from minjerk_cli.core import metrics
-from minjerk_cli.core.nonuniform import STEP_RTOL, TimeSteps, score_nonuniform, time_steps, values_at
+from minjerk_cli.core.nonuniform import (
+    STEP_RTOL,
+    TimeSteps,
+    nonuniform_differences,
+    score_nonuniform,
+    time_steps,
+    values_at,
+)
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.io.knot_file import load_knots
 from minjerk_cli.model.grid import seconds
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.result import Diagnostics, Result
-from minjerk_cli.model.score import Violation
+from minjerk_cli.model.score import Interval, Violation
+from minjerk_cli.model.torques import TorqueScore
 from minjerk_cli.model.trajectory import Trajectory
 
 __all__ = ["STEP_RTOL", "TIMESTAMPS", "assess", "check", "Criteria", "intervals_text", "sample_period", "time_grid",
@@ -174,7 +186,17 @@ def _assess_uniform(values: np.ndarray, columns: tuple[str, ...], knots_path, so
             errors = values_at(problem.times, samples, table.times) - problem.values
             score = replace(score, knot_errors=errors, knot_error_rms=np.sqrt(np.mean(errors**2, axis=0)),
                             knot_error_max=np.max(np.abs(errors), axis=0))
-    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path))
+    torques = _torques(table, problem.times, samples, lambda: metrics.differences(samples, h))
+    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path),
+                      torques=torques)
+
+
+def _torques(table: Knots, times: np.ndarray, samples: np.ndarray, derivatives) -> TorqueScore | None:
+    """The torques at the samples when the table has a dynamics model, from ``derivatives()`` (the limits' estimates)."""
+    if table.robot is None:
+        return None
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return torque_score(table, times, samples, derivatives())
 
 
 def _joint_samples(values: np.ndarray, columns: tuple[str, ...], table: Knots, knots_path, source: str) -> np.ndarray:
@@ -217,7 +239,9 @@ def _assess_unequal(times: np.ndarray, values: np.ndarray, columns: tuple[str, .
                     diagnostics=Diagnostics(method=method, details={"source": source, "time_grid": entry}))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         score = score_nonuniform(problem, times, samples)
-    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path))
+    torques = _torques(table, problem.times, samples, lambda: nonuniform_differences(problem.times, samples))
+    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path),
+                      torques=torques)
 
 
 @dataclass(frozen=True)
@@ -228,9 +252,11 @@ class Criteria:
     max_cost: float | None = None
     limits: bool = False
     cost_kind: str = "controller"
+    #: |torque| within the effort limits (needs the table's dynamics model).
+    effort: bool = False
 
     def any(self) -> bool:
-        return self.max_knot_error is not None or self.max_cost is not None or self.limits
+        return self.max_knot_error is not None or self.max_cost is not None or self.limits or self.effort
 
 
 #: Which jerk cost ``--max-cost`` gates.
@@ -244,11 +270,11 @@ class Failure:
     Attributes
     ----------
     joint : str
-    criterion : {"max_knot_error", "max_cost", "limits"}
+    criterion : {"max_knot_error", "max_cost", "limits", "effort"}
     what : str
         The figure, in words with its value (``"knot error 0.7 deg at knot 3"``).
     bound : float or None
-        The criterion's bound (None for a joint limit, which ``what`` names).
+        The criterion's bound (None for a joint or effort limit, which ``what`` names).
     """
 
     joint: str
@@ -257,8 +283,27 @@ class Failure:
     bound: float | None = None
 
 
-def check(traj: Trajectory, criteria: Criteria) -> list[Failure]:
-    """Every failed criterion (empty when all hold), naming the joint and the figure."""
+def check(traj: Trajectory, criteria: Criteria, *, urdf: str | Path | None = None) -> list[Failure]:
+    """Every failed criterion (empty when all hold), naming the joint and the figure.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        From :func:`assess`.
+    criteria : Criteria
+    urdf : path, optional
+        The robot description ``traj`` was assessed with, named when
+        ``criteria.effort`` finds no dynamics model (a URDF without inertias).
+
+    Raises
+    ------
+    InputError
+        Limits asked for a table without any, or effort without a dynamics
+        model or without any effort limit.
+    NumericalError
+        A figure that overflows double precision.
+    """
+    effort = _effort_failures(traj, urdf) if criteria.effort else []
     score = traj.score
     table = traj.knots
     units = table.units or "units"
@@ -284,6 +329,43 @@ def check(traj: Trajectory, criteria: Criteria) -> list[Failure]:
         for v in score.violations:
             out.append(Failure(v.joint, "limits", f"{v.quantity} {v.peak:.6g} at t = {v.time:g} s breaks the limit "
                                                   f"{v.limit:g}{intervals_text(v)}"))
+    return out + effort
+
+
+def _no_dynamics(table: Knots, urdf: str | Path | None) -> InputError:
+    """Effort asked of a table without a dynamics model: which URDF lacks the inertias, or that none was given."""
+    named = [str(urdf)] if urdf is not None else sorted(
+        {str(s) for joint in (table.limit_sources or {}).values() for s in joint.values()
+         if str(s).lower().endswith(".urdf")})
+    why = (f"{named[0]} has no <inertial> elements: the inertials are missing" if named else
+           "give a URDF with link inertias as urdf (or urdf: in the knot file)")
+    return InputError(f"{table.source}: urdf: checking effort needs the arm's dynamics; {why}", keyword="urdf")
+
+
+def _effort_failures(traj: Trajectory, urdf: str | Path | None) -> list[Failure]:
+    """One failure per joint whose |torque| exceeds its effort limit, with every interval over it."""
+    table, tq = traj.knots, traj.torques
+    if tq is None or table.robot is None:
+        raise _no_dynamics(table, urdf)
+    robot = table.robot
+    if not np.isfinite(tq.effort).any():
+        raise InputError.at(robot.source, "effort", "checking effort needs effort limits; no joint of the "
+                                                    "robot has <limit effort=...>", keyword="urdf")
+    bad = np.flatnonzero(~np.isfinite(tq.torques).all(axis=0))
+    if bad.size:
+        raise NumericalError(f"{traj.result.diagnostics.details.get('source', table.source)}: the torque of joint "
+                             f"{table.joints[int(bad[0])]} overflows double precision; the check cannot be decided")
+    out = []
+    for j, name in enumerate(table.joints):
+        found = [v for v in tq.violations if v.joint == name]
+        if not found:
+            continue
+        worst = max(found, key=lambda v: v.peak)
+        unit = "N" if robot.kinds[robot.columns[j]] == "prismatic" else "N m"
+        spans = Violation(name, "effort", worst.peak, worst.limit, worst.time, j,
+                          tuple(Interval(v.start, v.end, v.peak, v.time) for v in found), len(found))
+        out.append(Failure(name, "effort", f"|torque| {worst.peak:.6g} {unit} at t = {worst.time:g} s breaks the "
+                                           f"effort limit {worst.limit:g} {unit}{intervals_text(spans)}"))
     return out
 
 

@@ -14,13 +14,21 @@ from functools import reduce
 
 import numpy as np
 
+from minjerk_cli.core import metrics
+from minjerk_cli.core.resample import output_times, resample
 from minjerk_cli.core.retime_limits import MAX_STRETCH
 from minjerk_cli.errors import InputError
+from minjerk_cli.io.config import defaults
 from minjerk_cli.model.grid import seconds
 from minjerk_cli.model.knots import Knots
+from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.score import SCALING, Violation
+from minjerk_cli.solvers import get_solver
 
-__all__ = ["FitResult", "MAX_FIT_PLANS", "duration_step", "fit_duration"]
+__all__ = ["FitResult", "MAX_FIT_PLANS", "MIN_JERK_METHOD", "duration_step", "fit_duration", "min_jerk_fit"]
+
+#: The method whose shape :func:`min_jerk_fit` stretches: the continuous minimum-jerk optimum.
+MIN_JERK_METHOD = "quintic"
 
 #: Largest number of re-plans a duration fit may make.
 MAX_FIT_PLANS = 60
@@ -147,3 +155,45 @@ def _margin(plan, knots: Knots) -> float:
         if ok.any():
             ratio = max(ratio, float(np.max((score.peak[q][ok] / bound[ok]) ** (1.0 / power))))
     return ratio
+
+
+def min_jerk_fit(knots: Knots, output_period: float | None = None) -> FitResult:
+    """:func:`fit_duration` of the min-jerk shape: the quintic with the limits reported, not kept.
+
+    What ``minjerk plan FILE --fit-duration --limits report-only`` gives
+    (with the default method; and ``output_period`` as ``--output-period``):
+    the given knot times stretched by one factor, to the shortest duration on
+    the grid at which the quintic through them breaks no limit.  This is the
+    baseline :func:`minjerk_cli.api.retiming.retime` compares its times with.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> min_jerk_fit(mj.load_knots("sample_knots/pick_place_limits.yaml")).duration
+    12.8
+    """
+    config = defaults()
+    config["limits"]["mode"] = "report-only"
+    return fit_duration(knots, lambda table: _MinJerkPlan(table, config, output_period))
+
+
+class _MinJerkPlan:
+    """What :func:`fit_duration` reads of a plan (violations, peaks), for the quintic as the planner makes it."""
+
+    def __init__(self, table: Knots, config: dict, output_period: float | None):
+        self.knots = table
+        problem = Problem.from_knots(table, anywhere=True)
+        result = get_solver(MIN_JERK_METHOD)(problem, config)
+        derivatives = metrics.continuous_derivatives(result.continuous, problem.times)
+        self.score = metrics.score(result, derivatives)
+        self.violations = list(self.score.violations)
+        if output_period is None:
+            return
+        try:
+            output_times(0.0, table.duration, output_period, "output_period")
+        except InputError:  # a duration the period does not divide: the fit moves on
+            self.violations.append(Violation("-", "grid", float("nan"), output_period, table.duration, -1))
+            return
+        out = resample(problem.times, result.samples, output_period, result.continuous, MIN_JERK_METHOD,
+                       option="output_period", rest=table.at_rest)
+        self.violations += metrics.violations(out.times, out.samples, out.derivatives, table.limits, table.joints)

@@ -1,21 +1,29 @@
 """Choosing the knot times: least jerk at the same duration, or the shortest within the limits.
 
 Orchestration only: the optimizer is :func:`minjerk_cli.core.retime.retime`,
-the grid snapping :mod:`minjerk_cli.core.snap`.
+the grid snapping :mod:`minjerk_cli.core.snap`, the baseline the duration fit
+of the min-jerk shape (:func:`minjerk_cli.api.fit.min_jerk_fit`).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
+from minjerk_cli.api.fit import min_jerk_fit
+from minjerk_cli.core.bounded import bands
 from minjerk_cli.core.quadrature import continuous_cost
 from minjerk_cli.core.retime import check_objective
 from minjerk_cli.core.retime import retime as optimize
+from minjerk_cli.core.retime_limits import _grid_ratio
 from minjerk_cli.core.snap import snap_feasible, snap_to_grid
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.model.knots import Knots
+from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.trajectory import RetimeInfo
 from minjerk_cli.model.validate import number
+from minjerk_cli.solvers.quintic import banded_knot_values
 from minjerk_cli.splines.quintic import QuinticSpline
 
 __all__ = ["retime", "retime_with_info"]
@@ -79,9 +87,12 @@ def retime_with_info(knots: Knots, objective: str, weight: float | None, check_p
         raise InputError.at(knots.source, "limits", f"retime {objective!r} needs velocity, acceleration or jerk "
                             "limits (in the knot file, a URDF or a joint_limits.yaml)", keyword="retime")
     limits = {} if lim is None else {"velocity": lim.velocity, "acceleration": lim.acceleration, "jerk": lim.jerk}
-    # the limits are met on the controller's grid, and on the output grid when there is one
+    # the baseline is what --fit-duration gives the min-jerk shape on the same grids
+    baseline = _fitted_baseline(knots, check_period) if limited else None
     try:
-        outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=h, **limits)
+        # the limits are met on the controller's grid, and on the output grid when there is one
+        outcome = optimize(knots.times, knots.values, objective, weight=weight, check_period=h,
+                           baseline=None if baseline is None else baseline.times, **limits)
     except (InputError, NumericalError) as exc:
         if str(exc).startswith(knots.source):
             raise
@@ -89,12 +100,75 @@ def retime_with_info(knots: Knots, objective: str, weight: float | None, check_p
     if objective == "jerk":
         times = snap_to_grid(outcome.times, h)
     else:
-        times = snap_feasible(knots, outcome, [h] if check_period is None else [h, float(check_period)])
+        times = _on_the_grids(knots, outcome, [h] if check_period is None else [h, float(check_period)], baseline)
     table = knots.with_times(times)
     cost = float(continuous_cost(QuinticSpline(table.times, knots.values)).sum())
+    base_duration = float(outcome.baseline_duration) if baseline is None else baseline.duration
     info = RetimeInfo(objective=objective, weight=weight, times=table.times, duration=table.duration,
-                      baseline_duration=float(outcome.baseline_duration), jerk_cost=cost,
+                      baseline_duration=base_duration, jerk_cost=cost,
                       baseline_jerk_cost=float(outcome.baseline_jerk_cost), optimum_duration=float(outcome.duration),
                       optimum_jerk_cost=float(outcome.jerk_cost), iterations=int(outcome.iterations),
                       seconds=float(outcome.seconds))
     return table, info
+
+
+def _fitted_baseline(knots: Knots, check_period: float | None) -> Knots | None:
+    """The table at the duration ``--fit-duration --limits report-only`` gives (None where that fit fails).
+
+    A fit refused (a position limit no duration meets, a table off the
+    grid) leaves the optimizer's own baseline: the given times scaled onto
+    the limits, off the grid.
+    """
+    try:
+        return min_jerk_fit(knots, check_period).plan.knots
+    except (InputError, NumericalError):
+        return None
+
+
+def _on_the_grids(knots: Knots, outcome, periods: list[float], baseline: Knots | None) -> np.ndarray:
+    """The optimum on the sample grids and within the limits, the bands' trajectory too; never past the baseline."""
+    times = snap_feasible(knots, outcome, periods)
+    if knots.tolerance is not None and knots.n_knots > 2:
+        times = _within_limits_in_bands(knots, outcome, times, periods)
+    if baseline is not None and times[-1] - times[0] >= baseline.duration:
+        # the fit of the uniform stretch is on the grid and meets the limits: no longer than it
+        return np.asarray(baseline.times, dtype=float)
+    return times
+
+
+#: Stretches allowed to bring the trajectory planned in the tolerance bands within the limits.
+_BAND_ROUNDS = 20
+
+
+def _within_limits_in_bands(knots: Knots, outcome, times: np.ndarray, periods: list[float]) -> np.ndarray:
+    """Times, stretched until the quintic with its knots chosen in the bands meets the limits.
+
+    With tolerance bands the plan is not the spline through the knot values
+    the times were chosen for: each interior knot moves inside its band to
+    lower the jerk (the quintic and tolerance methods), and the peaks move
+    with it.  Its limits are checked at the snapped times; while it breaks
+    one, the optimum is stretched by the ratio and snapped again.
+    """
+    inverse = _inverse_limits(knots)
+    lower, upper = bands(Problem.from_knots(knots, anywhere=True))
+    for _ in range(_BAND_ROUNDS):
+        values, _status = banded_knot_values(times, knots.values, lower, upper)
+        ratio = max(_grid_ratio(np.diff(times), float(times[0]), values, inverse, p) for p in periods)
+        if ratio <= 1.0:
+            return times
+        stretched = replace(outcome, times=outcome.times[0] + (outcome.times - outcome.times[0]) * ratio,
+                            duration=outcome.duration * ratio)
+        times = snap_feasible(knots, stretched, periods)
+        outcome = stretched
+    raise NumericalError(f"{knots.source}: retime: the trajectory in the tolerance bands still breaks a limit "
+                         f"after {_BAND_ROUNDS} stretches", keyword="retime")
+
+
+def _inverse_limits(knots: Knots) -> np.ndarray:
+    """1/limit per order (velocity, acceleration, jerk) and joint, 0 where there is none (3, J)."""
+    lim = knots.limits
+    out = np.zeros((3, knots.n_joints))
+    for row, name in enumerate(("velocity", "acceleration", "jerk")):
+        bound = np.asarray(getattr(lim, name), dtype=float)
+        out[row] = np.where(np.isfinite(bound), 1.0 / bound, 0.0)
+    return out

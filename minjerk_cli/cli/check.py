@@ -26,23 +26,25 @@ def check_command(
     max_cost: Annotated[Optional[float], typer.Option("--max-cost", metavar="X", help="Fail when any joint's jerk cost exceeds this [units^2/s^5].")] = None,
     cost_kind: Annotated[str, typer.Option("--cost", metavar="KIND", help="Which cost --max-cost gates: controller (the jerk a controller executes through the samples) or paper (Eq. 20's stencil).")] = "controller",
     limits: Annotated[bool, typer.Option("--limits", help="Fail on any violation of the joint limits (implied by --urdf and --joint-limits).")] = False,
+    effort: Annotated[bool, typer.Option("--effort", help="Fail where any joint's |torque| exceeds its effort limit (needs the arm's dynamics: --urdf, or the knot file's urdf:, with link inertias).")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No 'ok' line when everything holds.")] = False,
 ) -> None:
-    """Check a trajectory against knots and limits: exit 0 when every criterion holds, 1 (one line per failure) when not."""
+    """Check a trajectory against knots, limits and effort: exit 0 when every criterion holds, 1 (one line per failure) when not."""
     if cost_kind not in lib.COST_KINDS:
         raise InputError(f"--cost {cost_kind!r}: expected one of {', '.join(lib.COST_KINDS)}")
     # a robot description is given to be checked against
     limits = limits or urdf is not None or joint_limits is not None
-    criteria = lib.Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind)
+    criteria = lib.Criteria(max_knot_error=max_knot_error, max_cost=max_cost, limits=limits, cost_kind=cost_kind,
+                            effort=effort)
     if not criteria.any():
-        raise InputError("check: give at least one criterion: --max-knot-error, --max-cost or --limits")
+        raise InputError("check: give at least one criterion: --max-knot-error, --max-cost, --limits or --effort")
     for name, value in (("--max-knot-error", max_knot_error), ("--max-cost", max_cost)):
         if value is not None and not value >= 0:
             raise InputError(f"{name}: must be a number >= 0, got {value!r}")
     times, values, columns, source = read_trajectory_input(trajectory)
     traj = lib.assess(times, values, columns, knots, source, urdf=urdf, joint_limits=joint_limits,
                       timestamps=timestamps)
-    failures = lib.check(traj, criteria)
+    failures = lib.check(traj, criteria, urdf=urdf)
     flags = {"max_knot_error": "--max-knot-error", "max_cost": "--max-cost"}
     for f in failures:
         bound = f" exceeds {flags[f.criterion]} {f.bound:g}" if f.bound is not None else ""
@@ -52,5 +54,5 @@ def check_command(
     if not quiet:
         held = [f"knot error <= {max_knot_error:g}" if max_knot_error is not None else None,
                 f"{cost_kind} cost <= {max_cost:g}" if max_cost is not None else None,
-                "joint limits" if limits else None]
+                "joint limits" if limits else None, "effort limits" if effort else None]
         sys.stdout.write(f"ok {source}: {', '.join(h for h in held if h)}\n")

@@ -31,7 +31,7 @@ from math import comb
 
 import numpy as np
 
-from minjerk_cli.core.linalg import band_storage, ruiz_scale
+from minjerk_cli.core.linalg import block_columns, block_rows, lapack, ruiz_scale_blocks
 from minjerk_cli.errors import NumericalError
 from minjerk_cli.model.problem import Problem
 
@@ -116,6 +116,82 @@ def _rest_rows(taylor: np.ndarray, z0: np.ndarray, z1: np.ndarray, half: float) 
     ])
 
 
+def _system_blocks(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The piecewise system as blocks: start rows, end rows and one block row per interior knot.
+
+    Returns
+    -------
+    start : ndarray, shape (4, 8)
+        Rows 0..3 over the first piece's unknowns (columns 0..7).
+    end : ndarray, shape (4, 8)
+        The last four rows over the last piece's unknowns.
+    knots : ndarray, shape (8, 16, L-2)
+        ``knots[a, b, k]``: row ``4 + 8k + a``, column ``8k + b`` (the
+        unknowns of the pieces on both sides of interior knot k).  The knot
+        axis is last, so every operation on the blocks runs along it.
+    """
+    alpha, beta, zeta0, zeta1, eta0, eta1 = _end_forms(m)
+    # start: the first piece, written around sample 0
+    start = _rest_rows(beta[0], eta0[0], eta1[0], m[0] / 2.0)
+    # end: mirror the last piece (q -> -q flips odd orders and the zig-zag slope)
+    mirror = np.array([1, -1, 1, -1, 1, -1])[:, None] * alpha[-1]
+    end = _rest_rows(mirror, zeta0[-1], -zeta1[-1], m[-1] / 2.0)
+    # interior knots: value from both sides, then the Green's jump conditions
+    count = m.size - 1
+    knots = np.zeros((8, 16, count))
+    if count:
+        # (8, count) views: unknown, knot
+        a = alpha[:-1].transpose(1, 2, 0)  # left piece's right end: order, unknown, knot
+        b = beta[1:].transpose(1, 2, 0)  # right piece's left end
+        z0l, z1l, e0r, e1r = zeta0[:-1].T, zeta1[:-1].T, eta0[1:].T, eta1[1:].T
+        half = 0.25 * (m[:-1] + m[1:])  # mean M / 2
+        left, right = knots[:, :8], knots[:, 8:]
+        left[0] = a[0] + z0l
+        left[2] = -a[4] * half ** 4
+        left[3] = -(a[3] - GREEN_ORDER3 * a[5]) * half ** 3
+        left[4] = -a[2] * half ** 2
+        left[5] = -(a[1] - GREEN_ORDER1 * a[5]) * half
+        left[6] = -z0l
+        left[7] = -(z1l - GREEN_ZIGZAG * a[5]) * half
+        right[1] = b[0] + e0r
+        right[2] = b[4] * half ** 4
+        right[3] = (b[3] - GREEN_ORDER3 * b[5]) * half ** 3
+        right[4] = b[2] * half ** 2
+        right[5] = (b[1] - GREEN_ORDER1 * b[5]) * half
+        right[6] = e0r
+        right[7] = (e1r - GREEN_ZIGZAG * b[5]) * half
+    return start, end, knots
+
+
+def _dense_matrix(start: np.ndarray, end: np.ndarray, knots: np.ndarray, size: int) -> np.ndarray:
+    """The system as a dense (size, size) matrix."""
+    out = np.zeros((size, size))
+    out[:4, :8] = start
+    out[size - 4:, size - 8:] = end
+    for k in range(knots.shape[2]):
+        out[4 + 8 * k:12 + 8 * k, 8 * k:8 * k + 16] = knots[:, :, k]
+    return out
+
+
+def _band_matrix(start: np.ndarray, end: np.ndarray, knots: np.ndarray, size: int) -> np.ndarray:
+    """The system in the storage LAPACK's ``dgbtrf`` expects, in Fortran order (no copy on the way in).
+
+    ``ab[KL + KU + i - j, j] = A[i, j]``: a knot block's entry (a, b) sits at
+    row ``KL + KU + 4 + a - b`` of column ``8k + b``, one strided copy per entry.
+    """
+    ab = np.zeros((2 * KL + KU + 1, size), order="F")
+    diag = KL + KU
+    for a in range(4):
+        ab[diag + a - np.arange(8), np.arange(8)] = start[a]
+        ab[diag + 4 + a - np.arange(8), size - 8 + np.arange(8)] = end[a]
+    count = knots.shape[2]
+    columns = ab.T  # (size, rows), C order: column j of ab is a contiguous row here
+    for a in range(8):
+        for b in range(16):
+            columns[b:b + 8 * count:8, diag + 4 + a - b] = knots[a, b]
+    return ab
+
+
 class PiecewiseFactor:
     """LU factors of the piecewise system for one grid, reusable for any values.
 
@@ -130,63 +206,16 @@ class PiecewiseFactor:
         self.problem = problem
         self.knot_index = problem.knot_index
         self.m = problem.interval_samples.astype(np.int64)
-        count = self.m.size
-        size = 8 * count
-        alpha, beta, zeta0, zeta1, eta0, eta1 = _end_forms(self.m)
-
-        blocks_r, blocks_c, blocks_v = [], [], []
-
-        def add(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray) -> None:
-            blocks_r.append(rows.ravel())
-            blocks_c.append(cols.ravel())
-            blocks_v.append(vals.ravel())
-
-        cols8 = np.arange(8)
-        # start: the first piece, written around sample 0
-        start = _rest_rows(beta[0], eta0[0], eta1[0], self.m[0] / 2.0)
-        add(np.repeat(np.arange(4), 8), np.tile(cols8, 4), start)
-        # end: mirror the last piece (q -> -q flips odd orders and the zig-zag slope)
-        mirror = np.array([1, -1, 1, -1, 1, -1])[:, None] * alpha[-1]
-        end = _rest_rows(mirror, zeta0[-1], -zeta1[-1], self.m[-1] / 2.0)
-        add(size - 4 + np.repeat(np.arange(4), 8), size - 8 + np.tile(cols8, 4), end)
-        # interior knots: value from both sides, then the Green's jump conditions
-        knots = count - 1
-        if knots:
-            a, b = alpha[:-1], beta[1:]  # left piece's right end, right piece's left end
-            z0l, z1l, e0r, e1r = zeta0[:-1], zeta1[:-1], eta0[1:], eta1[1:]
-            half = 0.25 * (self.m[:-1] + self.m[1:])  # mean M / 2
-            zero = np.zeros_like(z0l)
-            left = np.stack([
-                a[:, 0] + z0l, zero,
-                -a[:, 4] * half[:, None] ** 4,
-                -(a[:, 3] - GREEN_ORDER3 * a[:, 5]) * half[:, None] ** 3,
-                -a[:, 2] * half[:, None] ** 2,
-                -(a[:, 1] - GREEN_ORDER1 * a[:, 5]) * half[:, None],
-                -z0l,
-                -(z1l - GREEN_ZIGZAG * a[:, 5]) * half[:, None],
-            ], axis=1)
-            right = np.stack([
-                zero, b[:, 0] + e0r,
-                b[:, 4] * half[:, None] ** 4,
-                (b[:, 3] - GREEN_ORDER3 * b[:, 5]) * half[:, None] ** 3,
-                b[:, 2] * half[:, None] ** 2,
-                (b[:, 1] - GREEN_ORDER1 * b[:, 5]) * half[:, None],
-                e0r,
-                (e1r - GREEN_ZIGZAG * b[:, 5]) * half[:, None],
-            ], axis=1)
-            k = np.arange(knots)[:, None, None]
-            rows = 4 + 8 * k + np.arange(8)[None, :, None]
-            add(np.broadcast_to(rows, left.shape), np.broadcast_to(8 * k + cols8, left.shape), left)
-            add(np.broadcast_to(rows, right.shape), np.broadcast_to(8 * k + 8 + cols8, right.shape), right)
-
-        rows = np.concatenate(blocks_r)
-        cols = np.concatenate(blocks_c)
-        vals = np.concatenate(blocks_v)
-        keep = vals != 0.0
-        rows, cols, vals = rows[keep], cols[keep], vals[keep]
+        size = 8 * self.m.size
+        start, end, knots = _system_blocks(self.m)
         # the pieces' natural scales differ by powers of the interval ratio
-        self.row_scale, self.col_scale = ruiz_scale(rows, cols, vals, size)
-        scaled = vals * self.row_scale[rows] * self.col_scale[cols]
+        self.row_scale, self.col_scale = ruiz_scale_blocks(start, end, knots, size)
+        rs, cs = self.row_scale, self.col_scale
+        start = start * rs[:4, None] * cs[None, :8]
+        end = end * rs[size - 4:, None] * cs[None, size - 8:]
+        if knots.shape[2]:
+            knots = knots * block_rows(rs)[:, None, :]
+            knots *= block_columns(cs)[None, :, :]
         # A small system is solved dense (numpy.linalg.solve: dgesv, whose dtrsm covers all
         # right-hand sides at once, where banded dgbtrs goes column by column).  Partial
         # pivoting picks the same rows either way: outside the band there are only zeros.
@@ -194,11 +223,10 @@ class PiecewiseFactor:
         # OpenBLAS thread and then often waited ~8 ms for it on a busy machine.
         self.dense = size <= DENSE_MAX
         if self.dense:
-            self._matrix = np.zeros((size, size))
-            self._matrix[rows, cols] = scaled
+            self._matrix = _dense_matrix(start, end, knots, size)
         else:
-            ab = band_storage(rows, cols, scaled, size, KL, KU)
-            self._lu, self._piv, info = _lapack().dgbtrf(ab, KL, KU)
+            ab = _band_matrix(start, end, knots, size)
+            self._lu, self._piv, info = lapack().dgbtrf(ab, KL, KU, overwrite_ab=1)
             if info != 0:
                 raise NumericalError(
                     f"the piecewise minimum-jerk system is singular (LAPACK dgbtrf info={info}); "
@@ -265,7 +293,7 @@ class PiecewiseFactor:
                 raise NumericalError("the piecewise minimum-jerk system is singular (LAPACK dgesv); this should "
                                      "not happen for a valid knot table") from None
         else:
-            x, info = _lapack().dgbtrs(self._lu, KL, KU, rhs, self._piv, overwrite_b=True)
+            x, info = lapack().dgbtrs(self._lu, KL, KU, rhs, self._piv, overwrite_b=True)
             if info != 0:
                 raise NumericalError(f"the piecewise back-substitution failed (LAPACK dgbtrs info={info})")
         x = x[:, :columns]
@@ -371,51 +399,6 @@ class PiecewiseFactor:
         unit[rows, np.arange(rows.size)] = 1.0
         hess = gradient(unit)
         return 0.5 * (hess + hess.T), gradient(base)
-
-
-_LAPACK = None
-
-
-def _lapack():
-    """scipy's LAPACK wrappers (``dgbtrf``, ``dgbtrs``: the banded path).
-
-    Loaded straight from their extension module when possible: ``import
-    scipy.linalg`` takes about 0.2 s (its array-API layer star-imports numpy,
-    which drags in numpy.f2py), an eighth of a whole ``minjerk plan`` of
-    10^6 samples, while the module with the wrappers needs only numpy.
-    Anything unexpected falls back to the ordinary import.
-    """
-    global _LAPACK
-    if _LAPACK is None:
-        try:
-            _LAPACK = _load_flapack()
-        except (ImportError, OSError, AttributeError, TypeError, StopIteration):
-            from scipy.linalg import lapack
-
-            _LAPACK = lapack
-    return _LAPACK
-
-
-def _load_flapack():
-    import sys
-    from importlib.machinery import EXTENSION_SUFFIXES
-    from importlib.util import find_spec, module_from_spec, spec_from_file_location
-    from pathlib import Path
-
-    name = "scipy.linalg._flapack"
-    if name in sys.modules:
-        return sys.modules[name]
-    root = find_spec("scipy")
-    if root is None or not root.submodule_search_locations:
-        raise ImportError("scipy")
-    folder = Path(next(iter(root.submodule_search_locations))) / "linalg"
-    path = next(folder / f"_flapack{suffix}" for suffix in EXTENSION_SUFFIXES if (folder / f"_flapack{suffix}").is_file())
-    spec = spec_from_file_location(name, path)
-    module = module_from_spec(spec)
-    spec.loader.exec_module(module)
-    for routine in ("dgbtrf", "dgbtrs"):
-        getattr(module, routine)
-    return module
 
 
 def _basis(local: np.ndarray, length: int) -> np.ndarray:

@@ -27,9 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from minjerk_cli.core.retime_limits import _exact_ratio, _fit_uniform, _grid_ratio, _LimitModel
+from minjerk_cli.core.retime_candidates import ExactLimits
+from minjerk_cli.core.retime_limits import _exact_ratio, _fit_uniform, _grid_ratio
 from minjerk_cli.core.retime_optimize import MIN_DURATION_FRACTION, _optimize_jerk, _optimize_limited
 from minjerk_cli.core.retime_spline import _cost_and_gradient, _pieces, _times_from
+from minjerk_cli.core.retime_sqp import _optimize_time
 from minjerk_cli.errors import InputError, NumericalError
 
 __all__ = [
@@ -158,6 +160,18 @@ def _check_table(times, values) -> tuple[np.ndarray, np.ndarray]:
     return times, values
 
 
+def _check_baseline(baseline, request) -> np.ndarray | None:
+    """The baseline's durations, checked against the table (None: none given)."""
+    if baseline is None:
+        return None
+    base = np.asarray(baseline, dtype=float)
+    if base.shape != request.times.shape or not np.all(np.isfinite(base)) or not np.all(np.diff(base) > 0.0):
+        raise InputError(f"baseline: expected {request.times.size} increasing knot times, got {base.tolist()}")
+    if base[0] != request.times[0]:
+        raise InputError(f"baseline: must start at the first knot time {request.times[0]:g}, got {base[0]:g}")
+    return np.diff(base)
+
+
 def _check_limits(name: str, limit, n_joints: int) -> np.ndarray:
     """1/limit per joint (0 where there is no limit)."""
     if limit is None:
@@ -204,7 +218,7 @@ def check_objective(objective: str, weight: float | None) -> float | None:
 
 
 def retime(times, values, objective: str, *, weight: float | None = None, velocity=None, acceleration=None,
-           jerk=None, check_period: float | None = None) -> RetimeOutcome:
+           jerk=None, check_period: float | None = None, baseline=None) -> RetimeOutcome:
     """Knot times for the minimum-jerk trajectory through the given knot values.
 
     Parameters
@@ -237,6 +251,10 @@ def retime(times, values, objective: str, *, weight: float | None = None, veloci
         met (samples at multiples of it, plus both ends).  None checks the
         exact extrema of each spline piece, which meets the limits on every
         grid.
+    baseline : array_like, shape (L,), optional
+        ``"time"``, ``"time-jerk"``: baseline knot times from ``times[0]``
+        that meet the limits (a caller's duration fit), for the given times
+        scaled onto the limits.
 
     Returns
     -------
@@ -245,25 +263,21 @@ def retime(times, values, objective: str, *, weight: float | None = None, veloci
     Raises
     ------
     InputError
-        For an unknown objective, a misplaced or out-of-range weight,
-        missing or non-positive limits, or a bad table.
+        An unknown objective, a misplaced weight, missing limits, a bad table.
     NumericalError
         When the optimizer diverges.
 
     Notes
     -----
-    A fixed shape stretched to duration T has v ~ 1/T, a ~ 1/T^2 and
-    j ~ 1/T^3, so ``r_p = (peak_p / limit_p)^(1/p)`` is homogeneous of
-    degree -1 in the durations: scaling every duration by ``s`` divides it
-    by ``s``.  ``"time"`` and ``"time-jerk"`` run SLSQP over log-durations
-    with a constraint ``r <= 1`` for every joint and order at every knot
-    and at every interior extremum of every piece (exact: roots of the next
-    derivative), then scale the result by one factor so that the worst ratio
-    on the check grid is at most 1 (``"time"`` scales down as well: its
-    optimum is on the limits).  Should the optimizer end worse than the
-    uniform fit, the uniform fit is returned.  ``"jerk"`` runs BFGS with
-    the exact gradient of :func:`jerk_cost_gradient`.  No interval becomes
-    shorter than ``MIN_DURATION_FRACTION`` of the mean.
+    A fixed shape stretched by ``s`` divides ``r_p = (peak_p / limit_p)^(1/p)``
+    by ``s``.  The constraints are ``r <= 1`` for every joint and order at
+    every knot and interior extremum of every piece (the roots of the next
+    derivative): ``"time"`` by sequential quadratic programming with exact,
+    banded gradients (:mod:`minjerk_cli.core.retime_sqp`, linear in the
+    knots per iteration), ``"time-jerk"`` by SLSQP; the result is scaled by
+    one factor onto the limits of the check, and the baseline returned if
+    it is better.  ``"jerk"`` runs L-BFGS with the exact gradient.  No interval
+    is shorter than ``MIN_DURATION_FRACTION`` of the mean.
 
     Examples
     --------
@@ -282,7 +296,7 @@ def retime(times, values, objective: str, *, weight: float | None = None, veloci
     request = _Request.checked(times, values, velocity, acceleration, jerk, check_period)
     if objective == "jerk":
         return _least_jerk(request, started)
-    return _within_limits(request, objective, weight, started)
+    return _within_limits(request, objective, weight, started, _check_baseline(baseline, request))
 
 
 # ---------------------------------------------------------------------------
@@ -368,17 +382,20 @@ def _least_jerk(request: _Request, started: float) -> RetimeOutcome:
         best, iterations = given, 0
     if not request.cost(best) <= request.cost(given):  # the optimizer never returns worse than its start, but be sure
         best = given
-    feasible = (not request.limited) or request.ratio(best) <= 1.0
+    # the exact peaks bound those on any grid: the grid is only sampled when they break a limit
+    feasible = (not request.limited) or request.exact_ratio(best) <= 1.0 or request.ratio(best) <= 1.0
     chosen = _times_from(request.t0, best)
     chosen[-1] = request.times[-1]  # the duration is kept: exactly, not up to a cumsum's rounding
     return _outcome("jerk", request.values, chosen, request.times, iterations, started, feasible)
 
 
-def _within_limits(request: _Request, objective: str, weight: float | None, started: float) -> RetimeOutcome:
-    """``"time"`` and ``"time-jerk"``: the optimum within the limits, or the uniform fit when that is better."""
+def _within_limits(request: _Request, objective: str, weight: float | None, started: float,
+                   baseline: np.ndarray | None = None) -> RetimeOutcome:
+    """``"time"`` and ``"time-jerk"``: the optimum within the limits, or the baseline when that is better."""
     request.require_limits(objective)
     given, t0 = request.given, request.t0
-    baseline = request.fit(given)
+    if baseline is None:
+        baseline = request.fit(given)
     base_cost = request.cost(baseline)
     if given.size == 1:
         # one interval: the uniform scaling is the only choice
@@ -393,13 +410,15 @@ def _within_limits(request: _Request, objective: str, weight: float | None, star
 
 def _optimize_within_limits(request: _Request, objective: str, weight: float | None, baseline: np.ndarray,
                             base_cost: float) -> tuple[np.ndarray, int]:
-    """SLSQP from the exactly feasible uniform fit, its result put back onto the limits of the check."""
-    model = _LimitModel(request.t0, request.values, request.inv_limit)
-    start = request.exact_fit(request.given)  # a feasible start for SLSQP
+    """From the exactly feasible uniform fit, the optimum put back onto the limits of the check.
+
+    ``"time"``: :func:`minjerk_cli.core.retime_sqp._optimize_time`; ``"time-jerk"``: SLSQP.
+    """
+    start = request.exact_fit(request.given)  # a feasible start
     if objective == "time":
-        found, iterations = _optimize_limited(request.t0, start, request.values, model, weight=1.0, cap=None,
-                                              norm_t=1.0, norm_j=1.0)
+        found, iterations = _optimize_time(start, request.values, request.inv_limit)
         return request.fit(found), iterations
+    model = ExactLimits(request.values, request.inv_limit)
     cap = float(np.sum(baseline))
     found, iterations = _optimize_limited(request.t0, start, request.values, model, weight=weight, cap=cap,
                                           norm_t=cap, norm_j=base_cost)

@@ -2,9 +2,9 @@
 
 For :mod:`minjerk_cli.core.retime`: the normalized peak ratio
 ``r = (|theta^(p)| / limit_p)^(1/p)`` at every place a peak can sit
-(:func:`_candidate_ratios`), its worst value exactly or on a sample grid, one
-scale factor that puts the durations onto the limits (:func:`_fit_uniform`),
-and the limit constraints of the optimizer (:class:`_LimitModel`).
+(:func:`_candidate_ratios`), its worst value exactly or on a sample grid, and
+one scale factor that puts the durations onto the limits (:func:`_fit_uniform`).
+The optimizers' constraints on them are :mod:`minjerk_cli.core.retime_candidates`.
 
 Pure numerics: no file I/O, no printing.
 """
@@ -19,14 +19,11 @@ from minjerk_cli.core.retime_spline import _pieces, _spline, _times_from
 from minjerk_cli.errors import InputError, NumericalError
 
 # the private names are the interface of this module to the other retime modules
-__all__ = ["MAX_STRETCH", "_LimitModel", "_candidate_ratios", "_exact_ratio", "_fit_uniform", "_grid_ratio"]
+__all__ = ["MAX_STRETCH", "_candidate_ratios", "_critical_points", "_exact_ratio", "_fit_uniform", "_grid_ratio",
+           "_horner"]
 
 # Derivative orders the limits apply to: velocity, acceleration, jerk.
 _ORDERS = (1, 2, 3)
-# Relative step of the forward differences of the limit constraints in
-# log-duration: the constraints are computed to ~1e-15, so the derivative is
-# good to ~1e-8, plenty for SLSQP's quasi-Newton model.
-_FD_STEP = 1e-7
 # Bisection steps for the velocity extrema (the roots of a cubic on [0, 1])
 # before three Newton steps take the root to full precision.
 _BISECTIONS = 12
@@ -67,22 +64,14 @@ def _critical_quadratic(c0, c1, c2) -> np.ndarray:
     return np.clip(roots, 0.0, 1.0)
 
 
-def _candidate_ratios(pieces: np.ndarray, durations: np.ndarray, inv_limit: np.ndarray) -> list[np.ndarray]:
-    """Normalized derivative values at every point where a peak can sit.
+def _critical_points(pieces: np.ndarray, durations: np.ndarray, order: int | None = None):
+    """Where the peaks of velocity, acceleration and jerk can sit inside each piece, in s = tau / d.
 
-    ``r = (|theta^(p)| / limit_p)^(1/p)``, which scales as 1/duration for a
-    fixed shape; 0 where there is no limit.  One array per order p = 1, 2, 3,
-    shape (..., L + S_p n, J): the L knots, then S_p = 3, 2, 1 interior
-    slots per piece (the roots of the next derivative -- a cubic, a
-    quadratic, a line -- in the piece).  Their maximum is the exact peak.
-
-    Each candidate moves continuously with the durations (a slot without a
-    root sits where one would enter) and smoothly while it is a peak, so a
-    trajectory that the optimum presses onto the limit at several places
-    gives one smooth constraint for each, not a kink in a per-piece maximum.
-
-    ``pieces`` is (..., n, J, 6) Taylor coefficients in local time,
-    ``durations`` (..., n), ``inv_limit`` (3, J) with 1/limit (0 for none).
+    Returns the polynomials of the three derivatives in s (coefficients
+    ascending, shapes (..., n, J, 5), (..., 4), (..., 3), each times
+    ``d^p``) and the slots, shapes (..., n, J, 3), (..., 2), (..., 1): the
+    roots of the next derivative in [0, 1], or where one would enter.
+    With ``order``, only that order's slots.
     """
     d = durations[..., None, None]
     # In s = tau / d in [0, 1] the coefficients are all of one magnitude.
@@ -96,9 +85,13 @@ def _candidate_ratios(pieces: np.ndarray, durations: np.ndarray, inv_limit: np.n
     with np.errstate(all="ignore"):
         vertex = np.nan_to_num(-jrk[..., 1] / (2.0 * jrk[..., 2]), nan=0.0)
     s_jerk = np.clip(vertex, 0.0, 1.0)[..., None]
+    if order == 3:
+        return s_jerk
 
     # acceleration (cubic): where the jerk vanishes
     s_acc = _critical_quadratic(jrk[..., 0], jrk[..., 1], jrk[..., 2])
+    if order == 2:
+        return s_acc
 
     # velocity (quartic): where the acceleration vanishes.  Between the jerk
     # roots the acceleration is monotone, so each of three brackets holds at
@@ -126,7 +119,29 @@ def _candidate_ratios(pieces: np.ndarray, durations: np.ndarray, inv_limit: np.n
             step = _horner(acc3, root) / _horner(jrk3, root)
         root = np.clip(np.where(np.isfinite(step), root - step, root), lo, hi)
     s_vel = np.where(crossing, root, idle)
+    if order == 1:
+        return s_vel
+    return [vel, acc, jrk], [s_vel, s_acc, s_jerk]
 
+
+def _candidate_ratios(pieces: np.ndarray, durations: np.ndarray, inv_limit: np.ndarray) -> list[np.ndarray]:
+    """Normalized derivative values at every point where a peak can sit.
+
+    ``r = (|theta^(p)| / limit_p)^(1/p)``, which scales as 1/duration for a
+    fixed shape; 0 where there is no limit.  One array per order p = 1, 2, 3,
+    shape (..., L + S_p n, J): the L knots, then S_p = 3, 2, 1 interior
+    slots per piece (the roots of the next derivative -- a cubic, a
+    quadratic, a line -- in the piece).  Their maximum is the exact peak.
+
+    Each candidate moves continuously with the durations (a slot without a
+    root sits where one would enter) and smoothly while it is a peak, so a
+    trajectory that the optimum presses onto the limit at several places
+    gives one smooth constraint for each, not a kink in a per-piece maximum.
+
+    ``pieces`` is (..., n, J, 6) Taylor coefficients in local time,
+    ``durations`` (..., n), ``inv_limit`` (3, J) with 1/limit (0 for none).
+    """
+    (vel, acc, jrk), (s_vel, s_acc, s_jerk) = _critical_points(pieces, durations)
     n = durations.shape[-1]
     inv_d = 1.0 / durations[..., None]
     out = []
@@ -221,48 +236,3 @@ def _fit_uniform(durations, ratio_of, *, grow_only: bool = False, fallback=None)
     if fallback is not None:
         return fallback(d)
     raise NumericalError("limit check: could not scale the durations onto the limits")
-
-
-# ---------------------------------------------------------------------------
-# the optimizer's limit constraints
-
-
-class _LimitModel:
-    """Limit constraints ``1 - r >= 0`` in log-durations, with a cached forward-difference Jacobian.
-
-    One constraint per candidate of :func:`_candidate_ratios` and limited
-    joint, all of them rather than a working set: SLSQP copes with about a
-    thousand (20 knots x 6 joints), while with the far-from-active ones
-    left out its iterates wander to where those are broken.
-    """
-
-    def __init__(self, t0, values, inv_limit):
-        self.t0 = t0
-        self.values = values
-        self.inv_limit = inv_limit
-        self.mask = inv_limit > 0.0  # (3, J); joints that stay put are already 0
-        self._key = self._jkey = None
-
-    def ratios(self, x_batch: np.ndarray) -> np.ndarray:
-        """Every limited ratio for each row of log-durations, shape (B, candidates)."""
-        d = np.exp(x_batch)
-        pieces = np.stack([_pieces(_times_from(self.t0, row), self.values) for row in d])
-        cands = _candidate_ratios(pieces, d, self.inv_limit)
-        return np.concatenate([c[:, :, self.mask[p]].reshape(len(d), -1) for p, c in enumerate(cands)], axis=1)
-
-    def value(self, x):
-        key = x.tobytes()
-        if key != self._key:
-            # not -log r, although that is linear along the uniform scaling:
-            # a small ratio (a velocity crossing zero) gets a huge, erratic
-            # gradient, and SLSQP then fails from most starts
-            self._key, self._value = key, 1.0 - self.ratios(x[None, :])[0]
-        return self._value
-
-    def jacobian(self, x):
-        key = x.tobytes()
-        if key != self._jkey:
-            base = self.value(x)
-            bumped = x[None, :] + _FD_STEP * np.eye(x.size)
-            self._jkey, self._jac = key, ((1.0 - self.ratios(bumped)) - base[None, :]).T / _FD_STEP
-        return self._jac

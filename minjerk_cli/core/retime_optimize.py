@@ -1,10 +1,10 @@
 """The optimizers of :mod:`minjerk_cli.core.retime`: least jerk at a fixed duration, and within the limits.
 
 Both work on the interval durations of the quintic spline of
-:mod:`minjerk_cli.core.retime_spline`.  :func:`_optimize_jerk` runs BFGS with
+:mod:`minjerk_cli.core.retime_spline`.  :func:`_optimize_jerk` runs L-BFGS with
 the exact gradient over a softmax parametrization that keeps the duration;
 :func:`_optimize_limited` runs SLSQP over log-durations with the limit
-constraints of :class:`minjerk_cli.core.retime_limits._LimitModel`.  scipy
+constraints of :class:`minjerk_cli.core.retime_candidates.ExactLimits`.  scipy
 loads inside them, on first use.
 
 Pure numerics: no file I/O, no printing.
@@ -20,11 +20,32 @@ from minjerk_cli.core.retime_spline import _cost_and_gradient, _pieces, _times_f
 from minjerk_cli.errors import NumericalError
 
 # the private names are the interface of this module to minjerk_cli.core.retime
-__all__ = ["MIN_DURATION_FRACTION", "_optimize_jerk", "_optimize_limited"]
+__all__ = ["MIN_DURATION_FRACTION", "_optimize_jerk", "_optimize_limited", "one_blas_thread"]
 
 #: Shortest interval the optimizers may choose, as a fraction of the mean
 #: interval: coincident knots make the spline's collocation matrix singular.
 MIN_DURATION_FRACTION = 1e-3
+
+
+def one_blas_thread():
+    """A context in which BLAS and LAPACK run on one thread (threadpoolctl), for the optimizers' small solves.
+
+    Their matrices are a few hundred rows at most; on a busy machine a
+    second OpenBLAS thread makes them several times slower.  Scoped: the
+    caller's settings come back on exit.  scipy's BLAS is loaded first, as a
+    limit covers only the libraries loaded when it is set.  Without
+    threadpoolctl, nothing changes.
+    """
+    import contextlib
+
+    import scipy.linalg  # noqa: F401
+    import scipy.optimize  # noqa: F401
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _min_duration_constraint(n: int):
@@ -55,7 +76,7 @@ def _optimize_jerk(t0, durations, values):
 
     The durations are ``T (f + (1 - n f) softmax(z))`` with ``f`` the
     smallest allowed fraction of T: the total stays T and no interval
-    collapses, without constraints, so BFGS with the exact gradient applies.
+    collapses, without constraints, so L-BFGS with the exact gradient applies.
     """
     n = durations.size
     total = float(np.sum(durations))
@@ -80,7 +101,10 @@ def _optimize_jerk(t0, durations, values):
 
     from scipy.optimize import minimize
 
-    res = minimize(fun, z0, jac=True, method="BFGS", options={"gtol": 1e-8, "maxiter": 200 + 20 * n})
+    # limited memory: BFGS's dense inverse update is O(n^3) a step (2 s at 500 knots), this is O(n)
+    with one_blas_thread():
+        res = minimize(fun, z0, jac=True, method="L-BFGS-B",
+                       options={"gtol": 1e-8, "ftol": 1e-15, "maxcor": 20, "maxiter": 200 + 20 * n})
     if not np.all(np.isfinite(res.x)) or not np.isfinite(res.fun):
         raise NumericalError(f"retime jerk: the optimizer diverged ({res.message})")
     sm = _softmax(res.x)
@@ -123,8 +147,9 @@ def _optimize_limited(t0, start, values, model, *, weight: float, cap: float | N
     constraints = [{"type": "ineq", "fun": model.value, "jac": model.jacobian}, *extra]
     from scipy.optimize import minimize
 
-    res = minimize(fun, x, jac=True, method="SLSQP", bounds=bounds, constraints=constraints,
-                   options={"ftol": 1e-13, "maxiter": 200 + 20 * n})
+    with one_blas_thread():
+        res = minimize(fun, x, jac=True, method="SLSQP", bounds=bounds, constraints=constraints,
+                       options={"ftol": 1e-13, "maxiter": 200 + 20 * n})
     if not (np.all(np.isfinite(res.x)) and np.isfinite(res.fun)):
         raise NumericalError(f"retime: the optimizer diverged ({res.message})")
     return np.exp(res.x), int(res.nit)

@@ -2,8 +2,9 @@
 
 The trajectory through the knots is the C4 quintic spline at rest at both
 ends (the continuous minimum-jerk solution, see
-:mod:`minjerk_cli.splines.quintic`), built here with
-:func:`scipy.interpolate.make_interp_spline`.  The peak checks
+:mod:`minjerk_cli.splines.quintic`): its pieces from the Hermite form of
+:mod:`minjerk_cli.core.retime_hermite`, a B-spline of it for evaluation on
+a grid from :func:`scipy.interpolate.make_interp_spline`.  The peak checks
 (:mod:`minjerk_cli.core.retime_limits`) and the optimizers
 (:mod:`minjerk_cli.core.retime_optimize`) work on its pieces.
 
@@ -14,10 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from minjerk_cli.core.retime_hermite import HermiteSpline
+
 # the private names are the interface of this module to the other retime modules
 __all__ = ["_cost_and_gradient", "_pieces", "_spline", "_times_from"]
 
-_FACTORIAL = np.array([1.0, 1.0, 2.0, 6.0, 24.0, 120.0])
 # Three Gauss-Legendre nodes integrate a degree-5 polynomial exactly, and
 # jerk^2 is only quartic on each quintic piece.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
@@ -33,14 +35,11 @@ def _spline(times: np.ndarray, values: np.ndarray):
 def _pieces(times: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Taylor coefficients of every piece in its local time: shape (L-1, J, 6).
 
-    ``theta(t_k + tau) = sum_m c[k, j, m] tau^m`` for ``0 <= tau <= t_{k+1} - t_k``.
+    ``theta(t_k + tau) = sum_m c[k, j, m] tau^m`` for ``0 <= tau <= t_{k+1} - t_k``,
+    from the knot states of :class:`~minjerk_cli.core.retime_hermite.HermiteSpline`
+    (the same spline as :func:`_spline`'s to rounding, and exact at the knots).
     """
-    spline = _spline(times, values)
-    left = times[:-1]
-    # A BSpline evaluated at a breakpoint uses the piece to its right, which
-    # is the piece these coefficients describe.
-    derivs = np.stack([spline(left, m) for m in range(6)], axis=-1)
-    return derivs / _FACTORIAL
+    return HermiteSpline(np.diff(times), values).pieces
 
 
 def _cost_and_gradient(pieces: np.ndarray, durations: np.ndarray) -> tuple[float, np.ndarray]:

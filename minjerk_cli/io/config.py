@@ -56,9 +56,11 @@ SCHEMA: dict[str, dict[str, Param]] = {
     "exact": {
         "method": Param(
             "auto",
-            "auto | piecewise | banded. auto = piecewise: kernel pieces per knot interval, "
-            "accurate at any sampling rate. banded = Cholesky in the sample basis, allowed only "
-            "up to 20 samples per knot interval (its condition number grows like M^6)",
+            "auto | piecewise | banded. piecewise: kernel pieces per knot interval, accurate at any "
+            "sampling rate. banded: Cholesky in the sample basis, allowed only up to 20 samples per knot "
+            "interval (its condition number grows like M^6). auto = banded where it is accurate to 1e-10 of "
+            "the span (at most 20 samples per interval, no run of 50,000 samples without a fixed sample of "
+            "each parity: docs/exact_solver.md), else piecewise",
             choices=("auto", "piecewise", "banded"),
         ),
     },

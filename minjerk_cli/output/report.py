@@ -16,9 +16,12 @@ from minjerk_cli.model.limits import JointLimits
 from minjerk_cli.model.trajectory import Trajectory
 
 if TYPE_CHECKING:
+    from minjerk_cli.model.robot import RobotModel
     from minjerk_cli.model.score import Certificate, Score, Violation
+    from minjerk_cli.model.torques import EffortInterval, TorqueScore
 
-__all__ = ["METRIC", "build_report", "certificate_entry", "joint_entries", "limits_entry", "report",
+__all__ = ["METRIC", "TORQUE_METRIC", "build_report", "certificate_entry", "effort_interval_entry",
+           "joint_entries", "limits_entry", "report", "robot_entry", "torque_units", "torques_entry",
            "violation_entry"]
 
 _DERIVED = ("velocity", "acceleration", "jerk")
@@ -26,6 +29,8 @@ _DERIVED = ("velocity", "acceleration", "jerk")
 METRIC = "discrete jerk cost 1/2 sum (S_i/(2h^3))^2 h [units^2/s^5]"
 CONTROLLER_METRIC = ("controller jerk cost 1/2 sum (Delta^3 theta_i/h^3)^2 h over the written samples, "
                      "rest extension at the ends [units^2/s^5]")
+TORQUE_METRIC = ("torque-change cost 1/2 int (dtau/dt)^2 dt over [0, T] of the continuous form "
+                 "[N^2 m^2/s; N^2/s for a prismatic joint]")
 
 
 def _num(x: float) -> float | None:
@@ -130,6 +135,83 @@ def joint_entries(score: Score, joints: tuple[str, ...]) -> list[dict]:
     return out
 
 
+def torque_units(robot: RobotModel) -> list[str]:
+    """The SI unit of each column's torque: ``"N m"`` for a revolute or continuous joint, ``"N"`` for a prismatic one.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> robot = mj.load_knots("sample_knots/puma560_torque.yaml").robot
+    >>> torque_units(robot)
+    ['N m', 'N m', 'N m', 'N m', 'N m', 'N m']
+    """
+    return ["N" if robot.kinds[c] == "prismatic" else "N m" for c in robot.columns]
+
+
+def effort_interval_entry(v: EffortInterval) -> dict:
+    """One stretch of samples over an effort limit as JSON (``null`` for a peak beyond double precision).
+
+    Examples
+    --------
+    >>> from minjerk_cli.model.torques import EffortInterval
+    >>> effort_interval_entry(EffortInterval("j2", 0.5, 0.75, 120.0, 0.61, 97.6))
+    {'joint': 'j2', 'start': 0.5, 'end': 0.75, 'peak': 120.0, 'time': 0.61, 'limit': 97.6}
+    """
+    return {"joint": v.joint, "start": seconds(v.start), "end": seconds(v.end), "peak": _num(v.peak),
+            "time": seconds(v.time), "limit": _num(v.limit)}
+
+
+def robot_entry(robot: RobotModel) -> dict:
+    """The dynamics model's summary: where it came from, the armature per joint, gravity and the payload.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> e = robot_entry(mj.load_knots("sample_knots/puma560_torque.yaml").robot)
+    >>> e["source"], e["armature"]["j1"], e["gravity"], e["payload"]
+    ('sample_knots/puma560_dynamics.urdf', 0.78403, [0.0, 0.0, -9.81], None)
+    """
+    payload = robot.payload
+    return {"source": robot.source,
+            "armature": {name: float(robot.armature[c]) for name, c in zip(robot.names, robot.columns, strict=True)},
+            "gravity": [float(g) for g in robot.gravity],
+            "payload": None if payload is None else {"mass": float(payload.mass),
+                                                     "com": [float(c) for c in payload.com]}}
+
+
+def torques_entry(tq: TorqueScore, robot: RobotModel, derivatives_from: str) -> dict:
+    """The report's ``torques`` section: per joint the peak |torque|, its ratio to the effort limit and 1/2 int tau'^2.
+
+    Everything is SI (``units`` per joint); a figure beyond double precision
+    is ``null``, as are ``effort`` and ``ratio`` where a joint has no effort
+    limit and ``torque_rate_cost`` without a continuous form.
+    ``violations`` lists every interval over an effort limit.
+
+    Examples
+    --------
+    >>> import minjerk_cli as mj
+    >>> traj = mj.plan(mj.load_knots("sample_knots/puma560_torque.yaml"))
+    >>> t = torques_entry(traj.torques, traj.knots.robot, "continuous")
+    >>> t["joints"][1]["name"], t["joints"][1]["units"], round(t["joints"][1]["ratio"], 4), t["violations"]
+    ('j2', 'N m', 0.2306, [])
+    """
+    units = torque_units(robot)
+    rate = tq.torque_rate_cost
+    joints = []
+    for j, name in enumerate(robot.names):
+        effort = float(tq.effort[j])
+        joints.append({"name": name, "kind": robot.kinds[robot.columns[j]], "units": units[j],
+                       "peak": _num(tq.peak[j]), "peak_time": seconds(tq.peak_time[j]), "effort": _num(effort),
+                       "ratio": _ratio(float(tq.peak[j]), effort) if np.isfinite(tq.peak[j]) else None,
+                       "torque_rate_cost": None if rate is None else _num(rate[j])})
+    largest = max((e for e in joints if e["ratio"] is not None), key=lambda e: e["ratio"], default=None)
+    return {"metric": TORQUE_METRIC, "derivatives_from": derivatives_from, "samples": int(tq.times.size),
+            "largest_ratio": None if largest is None else {"joint": largest["name"], "ratio": largest["ratio"]},
+            "torque_rate_cost": None if rate is None else _num(float(np.sum(rate))),
+            "joints": joints, "violations": [effort_interval_entry(v) for v in tq.violations],
+            "violation_count": len(tq.violations), "model": robot_entry(robot)}
+
+
 def _at_own_times(grid: dict | None) -> bool:
     """True for a trajectory CSV scored at its own unequal times (no sample period of its own)."""
     return grid is not None and not grid["uniform"] and grid.get("timestamps") != "nominal"
@@ -152,7 +234,8 @@ def report(traj: Trajectory) -> dict:
     dict
         JSON-ready: per joint the controller cost, Eq. 20 cost, continuous
         cost, knot errors, end derivatives and peaks; the limits and their
-        sources, every violation, the method's diagnostics.
+        sources, every violation, the method's diagnostics; with a dynamics
+        model the ``torques`` (:func:`torques_entry`).
 
     Raises
     ------
@@ -215,6 +298,9 @@ def build_report(traj: Trajectory) -> dict:
     cert = traj.score.certificate
     if cert is not None:
         report["certificate"] = certificate_entry(cert, knots.limits, knots.joints)
+    if traj.torques is not None and knots.robot is not None:
+        report["torques"] = torques_entry(traj.torques, knots.robot,
+                                          "continuous" if traj.result.continuous is not None else "differences")
     if not knots.at_rest:
         report["start"] = _state(knots.start)
         report["end"] = _state(knots.end)

@@ -20,7 +20,7 @@ from minjerk_cli.output.csv import write_rows, write_trajectory
 from minjerk_cli.output.files import to_json, write_text
 from minjerk_cli.output.folder import OutputFolder, check_target
 from minjerk_cli.output.knots_yaml import knots_yaml
-from minjerk_cli.output.plots import plot_energy, plot_plan
+from minjerk_cli.output.plots import plot_energy, plot_plan, plot_torques
 from minjerk_cli.output.report import check_single, report
 from minjerk_cli.output.ros import write_ros, write_ros_stream
 
@@ -159,6 +159,9 @@ def _plots(traj: Trajectory, folder) -> None:
               knot_times=table.times, knot_values=table.values, joints=table.joints, units=table.units,
               title=f"{table.name} ({traj.method}{mark})", limits=table.limits, violations=traj.score.violations,
               unconverged=unconverged, knot_targets=traj.result.knot_targets)
+    if traj.torques is not None and table.robot is not None:
+        plot_torques(folder.path("torques.png"), traj.torques, table.robot,
+                     title=f"{table.name} ({traj.method}{mark}): joint torques", knot_times=table.times)
     traces = traj.result.traces
     if "energy" in traces:
         plot_energy(folder.path("energy.png"), traces["energy_time"], traces["energy"], table.joints)

@@ -53,8 +53,10 @@ def test_retime_jerk_lowers_the_puma_cost_by_30_percent(tmp_path):
 
 def test_retime_time_beats_fit_duration_and_passes_check_at_1khz(tmp_path):
     fast, fast_report = plan_cli(tmp_path, "time", LIMITED, "--retime", "time")
-    _, fit_report = plan_cli(tmp_path, "fit", LIMITED, "--fit-duration")
+    # the min-jerk shape stretched onto the limits: what retime compares with
+    _, fit_report = plan_cli(tmp_path, "fit", LIMITED, "--fit-duration", "--limits", "report-only")
     assert fast_report["duration"] <= 0.65 * fit_report["duration"]
+    assert fast_report["retime"]["baseline_duration"] == fit_report["duration"]
     assert fast_report["violations"] == []
     r = invoke(["check", fast / "trajectory.csv", "--knots", fast / "knots_retimed.yaml", "--limits"])
     assert r.exit_code == 0, r.output
@@ -78,9 +80,10 @@ def random_table(seed: int, n_knots: int = 20, joints: int = 6, h: float = 0.001
 @pytest.mark.slow
 def test_twenty_random_knots_retime_time_beats_uniform_scaling():
     table = random_table(0)
-    fit = mj.plan(table, fit_duration=True)
+    fit = mj.plan(table, fit_duration=True, limits="report-only")
     fast = mj.plan(table, retime="time")
     assert fast.knots.duration <= 0.80 * fit.knots.duration
+    assert fast.retimed.baseline_duration == fit.knots.duration
     assert fast.violations == [] and fit.violations == []
     assert within_limits_at(fast.knots, 0.001)
     # deterministic, and the same optimum from other starting times
@@ -147,3 +150,37 @@ def test_retime_time_with_generous_limits_gives_the_shortest_grid_motion():
     table = mj.Knots(times=[0, 1, 2, 3], values=[[0.0], [1.0], [2.0], [3.0]], sample_period=0.01,
                      limits={"j1": {"velocity": 1e4, "acceleration": 1e6, "jerk": 1e8}})
     assert mj.retime(table, "time").times.tolist() == [0.0, 0.03, 0.06, 0.09]
+
+
+@pytest.mark.parametrize("name, output_period", [("puma560_limits.yaml", None), ("puma560_limits.yaml", 0.01),
+                                                 ("pick_place_limits.yaml", None)])
+def test_retime_baseline_is_what_fit_duration_gives_the_min_jerk_shape(name, output_period):
+    """docs/retime.md: the baseline of "time" and "time-jerk" is --fit-duration --limits report-only, to the bit."""
+    table = mj.load_knots(SAMPLE_KNOTS / name)
+    fit = mj.plan(table, fit_duration=True, limits="report-only", output_period=output_period)
+    for objective, weight in (("time", None), ("time-jerk", 0.5)):
+        info = mj.plan(table, retime=objective, weight=weight, output_period=output_period).retimed
+        assert info.baseline_duration == fit.knots.duration
+        assert info.duration <= info.baseline_duration
+
+
+def banded(table: mj.Knots, planned: mj.Trajectory) -> bool:
+    """Every interior knot the plan passes inside its band (independently of the library's own check)."""
+    got = planned(planned.knots.times[1:-1])
+    return bool(np.all(np.abs(got - table.values[1:-1]) <= table.tolerance[1:-1] * (1 + 1e-9) + 1e-9))
+
+
+@pytest.mark.parametrize("method", ["quintic", "tolerance"])
+def test_retime_time_respects_tolerance_bands(method):
+    """With bands the plan moves the knots inside them, and its peaks move too: the times still keep the limits."""
+    exact = mj.load_knots(LIMITED)
+    table = exact.with_tolerance(5.0)
+    # the times chosen for the spline through the knot values are too short for the bands' trajectory
+    too_fast = mj.plan(table.with_times(mj.plan(exact, retime="time").knots.times), method=method,
+                       limits="report-only")
+    assert too_fast.violations
+    traj = mj.plan(table, method=method, retime="time", limits="report-only")
+    assert traj.violations == []
+    assert traj.knots.duration <= traj.retimed.baseline_duration
+    if method == "quintic":
+        assert banded(table, traj)

@@ -77,7 +77,7 @@ def test_a_quiet_batch_still_names_the_members_that_break_a_limit(tmp_path):
     shutil.copy(SAMPLES / "rest_to_rest.yaml", inputs / "fine.yaml")
     text = (SAMPLES / "pick_place_limits.yaml").read_text()
     (inputs / "fast.yaml").write_text(text)
-    r = invoke(["plan", inputs, "--no-plots", "-q", "--out", tmp_path / "o"])
+    r = invoke(["plan", inputs, "--limits", "report-only", "--no-plots", "-q", "--out", tmp_path / "o"])
     assert r.exit_code == 0, r.stderr
     warned = [line for line in r.stderr.splitlines() if "limit violation" in line]
     assert len(warned) == 1 and "fast.yaml" in warned[0] and "fine.yaml" not in r.stderr

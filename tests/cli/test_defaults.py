@@ -118,7 +118,9 @@ def test_check_gates_the_controller_cost_by_default(tmp_path):
 
 
 def network_runs(knots, max_times):
-    exact = mj.plan(knots, method="exact")
+    # the network measures its distance to the piecewise factorization's optimum (the sample-basis solve
+    # that auto may choose agrees with it to ~1e-11 relative, not to the 1e-12 this compares at)
+    exact = mj.plan(knots, method="exact", exact_method="piecewise")
     span = exact.score.span
     for max_time in max_times:
         traj = mj.plan(knots, method="network", max_time=max_time, restarts=1)

@@ -243,8 +243,56 @@ def test_banded_method_agrees_where_allowed(index):
     values = rng.uniform(-200, 200, (len(index), 2))
     p = make_problem(index, values)
     auto = solve(p, "auto")
-    np.testing.assert_allclose(solve(p, "banded"), auto, rtol=0, atol=1e-9 * np.abs(values).max())
-    np.testing.assert_array_equal(solve(p, "piecewise"), auto)
+    np.testing.assert_allclose(solve(p, "piecewise"), auto, rtol=0, atol=1e-9 * np.abs(values).max())
+    # every interval within M = 20 and no long even run: auto is the sample-basis solve
+    np.testing.assert_array_equal(solve(p, "banded"), auto)
+
+
+def span_error(a, b, values) -> float:
+    return float(np.abs(a - b).max() / np.ptp(values, axis=0).max())
+
+
+#: (knot sample indices, what auto must use): within M = 20 and held on both parities -> the sample
+#: basis; M = 21, or an even run longer than BANDED_MAX_PARITY_GAP -> the piecewise factorization
+RULE_CASES = [
+    (np.arange(0, 400, 20), "banded"),
+    (np.cumsum([0, 3, 20, 7, 20, 19, 4, 20]), "banded"),
+    (np.arange(0, 60_001, 19), "banded"),  # odd M: knots alternate parity
+    (np.array([0, 21, 40]), "piecewise"),
+    (np.arange(0, 60_001, 20), "piecewise"),  # even M: the odd samples are held only at the ends
+    (np.concatenate([np.arange(0, 30_001, 20), 30_019 + np.arange(0, 30_001, 20)]), "banded"),  # one odd M
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index, chosen", RULE_CASES, ids=lambda c: f"{len(c)}-knots" if hasattr(c, "size") else c)
+def test_auto_rule_is_the_accurate_choice(index, chosen):
+    """The rule of docs/exact_solver.md, checked against both solves: auto is the one it names, and that one is
+    the accurate one (the sample basis within 1e-10 of the span of the piecewise factorization)."""
+    values = np.random.default_rng(index.size).uniform(-90, 90, (index.size, 2))
+    p = make_problem(index, values, 0.001)
+    assert exact.uses_sample_basis(p) == (chosen == "banded")
+    auto = solve(p, "auto")
+    piecewise = solve(p, "piecewise")
+    if chosen == "piecewise":
+        np.testing.assert_array_equal(auto, piecewise)
+        return
+    banded = solve(p, "banded")
+    np.testing.assert_array_equal(auto, banded)
+    assert span_error(banded, piecewise, values) < 1e-10
+
+
+@pytest.mark.slow
+def test_sample_basis_loses_accuracy_on_a_long_even_run():
+    """Why the rule looks at parity: with every interval even, the sample-basis error grows with the run
+    (the zig-zag on the odd samples is held only at the ends), while with odd intervals it does not."""
+    errors = {}
+    for m in (19, 20):
+        index = np.arange(0, 200_001, m)
+        values = np.random.default_rng(5).uniform(-90, 90, (index.size, 1))
+        p = make_problem(index, values, 0.001)
+        errors[m] = span_error(solve(p, "banded"), solve(p, "piecewise"), values)
+    assert errors[19] < 1e-11 and errors[20] > 10 * errors[19], errors
 
 
 def test_banded_method_agrees_on_puma(puma_exact):

@@ -7,6 +7,8 @@ One module per figure, all drawn on one shared canvas:
 * :mod:`.compare`: every method of ``minjerk compare`` in one grid;
 * :mod:`.sweep`: jerk cost and knot errors of ``minjerk sweep``;
 * :mod:`.energy`: the energy of the network method;
+* :mod:`.torques`: the joint torques against the effort limits (a plan with
+  a dynamics model);
 * :mod:`._canvas`: what they share (lazy matplotlib, rc settings, labels,
   decimation, axis limits, atomic PNG writing).
 
@@ -36,6 +38,7 @@ from minjerk_cli.output.plots.compare import COMPARE_MAX_ROWS, plot_compare
 from minjerk_cli.output.plots.energy import plot_energy
 from minjerk_cli.output.plots.plan import plot_plan
 from minjerk_cli.output.plots.sweep import plot_sweep
+from minjerk_cli.output.plots.torques import plot_torques
 
 __all__ = [
     "COMPARE_MAX_ROWS",
@@ -50,5 +53,6 @@ __all__ = [
     "plot_energy",
     "plot_plan",
     "plot_sweep",
+    "plot_torques",
     "safe_name",
 ]
