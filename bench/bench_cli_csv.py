@@ -8,6 +8,7 @@ Each of ``--repeats`` rounds runs these child processes one after the other
 (wall time from spawn to reap, peak RSS from ``os.wait4``):
 
 * ``minjerk plan K --solver exact --no-plots -q --out DIR`` (writes DIR/trajectory.csv);
+* ``minjerk plan K --no-plots -q --out DIR2``: the default method (quintic);
 * bare write: ``python -c`` that imports numpy and polars, makes a random
   (10^6+1) x 7 float64 array and writes it with ``DataFrame.write_csv``;
 * ``minjerk check DIR/trajectory.csv --knots K --max-knot-error 1``;
@@ -169,6 +170,7 @@ def main() -> None:
         traj = out / "trajectory.csv"
         cases = {
             "plan": [exe, "plan", str(knots), "--solver", "exact", "--no-plots", "-q", "--out", str(out)],
+            "plan (default method)": [exe, "plan", str(knots), "--no-plots", "-q", "--out", str(tmp / "out_default")],
             "bare write": [sys.executable, "-c", BARE_WRITE, str(tmp / "bare.csv"), str(rows_n)],
             "check": [exe, "check", str(traj), "--knots", str(knots), "--max-knot-error", "1"],
             "bare read": [sys.executable, "-c", BARE_READ, str(traj)],
@@ -217,8 +219,13 @@ def main() -> None:
         print(table(["command", "wall median", "wall min", "CPU median", "peak RSS"], rows))
         print()
         rp, rc = ratio("plan", "bare write"), ratio("check", "bare read")
+        rq = ratio("plan (default method)", "bare write")
+        rss_q = max(r.maxrss for r in runs["plan (default method)"]) / max(r.maxrss for r in runs["bare write"])
         print(f"- {args.repeats} rounds, the four processes interleaved; trajectory.csv {size / 1e6:.1f} MB")
         print(f"- plan / bare write: {rp:.2f}x (target <= {TARGET_PLAN:g}x: {'met' if rp <= TARGET_PLAN else 'NOT met'})")
+        print(f"- plan (default method, quintic) / bare write: {rq:.2f}x (target <= {TARGET_PLAN:g}x: "
+              f"{'met' if rq <= TARGET_PLAN else 'NOT met'}); peak RSS {rss_q:.2f}x the bare write's "
+              f"(target <= 2x: {'met' if rss_q <= 2 else 'NOT met'})")
         print(f"- check / bare read: {rc:.2f}x (target <= {TARGET_CHECK:g}x: {'met' if rc <= TARGET_CHECK else 'NOT met'})")
         for name, (base, _) in variants.items():
             other = "bare write" if base == "plan" else "bare read"

@@ -208,7 +208,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
          knot_tolerance: float | None = None, output_period: float | None = None, fit_duration: bool = False,
          retime: str | None = None, weight: float | None = None, progress: Callable[..., None] | None = None,
          knots_file: str | None = None, snap_times: bool = False, limits: str | None = None,
-         **options: Any) -> Trajectory:
+         retime_shape: str | None = None, **options: Any) -> Trajectory:
     """Plan a minimum-jerk trajectory through ``knots``.
 
     Parameters
@@ -229,8 +229,9 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     fit_duration : bool
         Plan with the shortest duration on the h grid that meets the limits (one factor on every knot time).
     retime : {"jerk", "time", "time-jerk"}, optional
-        Choose the knot times first (:func:`~minjerk_cli.api.retiming.retime`);
-        ``weight`` is the time weight of ``"time-jerk"``.
+        Choose the knot times first (:func:`~minjerk_cli.api.retiming.retime`); ``weight`` is the time
+        weight of ``"time-jerk"``; ``retime_shape`` ``"free"`` (the default where the limits are kept) or
+        ``"min-jerk"`` for ``"time"``.
     progress : callable, optional
         Called by methods that report progress (the network) with keywords.
     knots_file : str, optional
@@ -269,9 +270,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     knots, snapped = _snapped(knots) if snap_times else (knots, None)
     batch = _batch_values(knots, values)
     output_period = _check_timing(knots, batch is not None, output_period, fit_duration, retime, weight)
-    retimed = None
-    if retime is not None:
-        knots, retimed = retime_with_info(knots, retime, weight, output_period)
+    knots, retimed = _retimed(knots, method, cfg, retime, weight, output_period, retime_shape)
     if output_period is not None and not fit_duration:
         _check_output_period(knots, output_period)  # a bad period fails before planning
 
@@ -284,6 +283,29 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
     traj = _fitted(knots, make, _keeps(knots, method, cfg), output_period) if fit_duration else make(knots)
     traj.retimed, traj.snapped = retimed, snapped
     return traj
+
+
+def _retimed(knots: Knots, method: str, cfg: dict, retime: str | None, weight: float | None,
+             output_period: float | None, shape: str | None) -> tuple[Knots, Any]:
+    """The table at the chosen knot times, and how they were chosen (None without ``retime``).
+
+    With the shape free the times are feasible at the retime's pieces per interval, so the plan uses
+    a multiple of them (feasibility at r pieces carries to 2r, not to r/2).
+    """
+    if retime is None:
+        if shape is not None:
+            raise InputError("retime_shape: only with retime='time'", keyword="retime_shape")
+        return knots, None
+    if shape is None:
+        shape = "free" if retime == "time" and _keeps(knots, method, cfg) else "min-jerk"
+    elif shape == "free" and not _keeps(knots, method, cfg):
+        raise InputError(f"retime_shape: 'free' times are planned with the limits kept, which the {method} method "
+                         f"{'does not do' if cfg['limits']['mode'] != 'report-only' else 'is not asked to do'}",
+                         keyword="retime_shape")
+    table, info = retime_with_info(knots, retime, weight, output_period, shape)
+    if info.refine:
+        cfg["limits"]["refine"] = info.refine * -(-int(cfg["limits"]["refine"]) // info.refine)
+    return table, info
 
 
 def _keeps(knots: Knots, method: str, cfg: dict) -> bool:

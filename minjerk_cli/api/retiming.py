@@ -13,12 +13,15 @@ import numpy as np
 
 from minjerk_cli.api.fit import min_jerk_fit
 from minjerk_cli.core.bounded import bands
+from minjerk_cli.core.limits_kept import KEEP_MARGIN
+from minjerk_cli.core.limits_retime import shortest_time
 from minjerk_cli.core.quadrature import continuous_cost
 from minjerk_cli.core.retime import check_objective
 from minjerk_cli.core.retime import retime as optimize
 from minjerk_cli.core.retime_limits import _grid_ratio
-from minjerk_cli.core.snap import snap_feasible, snap_to_grid
+from minjerk_cli.core.snap import end_step, snap_feasible, snap_to_grid
 from minjerk_cli.errors import InputError, NumericalError
+from minjerk_cli.model.grid import seconds
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.trajectory import RetimeInfo
@@ -26,11 +29,11 @@ from minjerk_cli.model.validate import number
 from minjerk_cli.solvers.quintic import banded_knot_values
 from minjerk_cli.splines.quintic import QuinticSpline
 
-__all__ = ["retime", "retime_with_info"]
+__all__ = ["SHAPES", "retime", "retime_with_info"]
 
 
 def retime(knots: Knots, objective: str = "jerk", weight: float | None = None, *,
-           check_period: float | None = None) -> Knots:
+           check_period: float | None = None, shape: str | None = None) -> Knots:
     """The same knots at chosen times: least jerk at the same duration, or the shortest within the limits.
 
     Parameters
@@ -48,6 +51,11 @@ def retime(knots: Knots, objective: str = "jerk", weight: float | None = None, *
         Only, and required, for ``"time-jerk"``.
     check_period : float, optional
         The grid the limits are met on (default the table's sample period).
+    shape : {"free", "min-jerk"}, optional
+        For ``"time"``: ``"free"`` (the default) gives the shortest times at which some trajectory keeps
+        the limits for all t (:func:`~minjerk_cli.core.limits_retime.shortest_time`; plan them with the
+        limits kept); ``"min-jerk"`` the shortest at which the min-jerk shape keeps them.  The other
+        objectives keep the min-jerk shape.
 
     Returns
     -------
@@ -67,12 +75,55 @@ def retime(knots: Knots, objective: str = "jerk", weight: float | None = None, *
     >>> calm.duration, bool(mj.plan(calm).score.cost_continuous.sum() < mj.plan(k).score.cost_continuous.sum())
     (35.0, True)
     """
-    return retime_with_info(knots, objective, weight, check_period)[0]
+    return retime_with_info(knots, objective, weight, check_period, shape)[0]
 
 
-def retime_with_info(knots: Knots, objective: str, weight: float | None, check_period: float | None
-                     ) -> tuple[Knots, RetimeInfo]:
+#: What ``shape=`` may say.
+SHAPES = ("free", "min-jerk")
+
+
+def retime_with_info(knots: Knots, objective: str, weight: float | None, check_period: float | None,
+                     shape: str | None = None) -> tuple[Knots, RetimeInfo]:
     """:func:`retime`, and how the times were chosen (for the report)."""
+    if shape is not None and shape not in SHAPES:
+        raise InputError(f"shape: expected one of {', '.join(SHAPES)}, got {shape!r}", keyword="retime_shape")
+    if shape == "free" and objective != "time":
+        raise InputError(f"shape: 'free' is for retime='time' (the shortest duration); {objective!r} keeps the "
+                         "min-jerk shape", keyword="retime_shape")
+    shaped, info = _min_jerk_shaped(knots, objective, weight, check_period)
+    if objective != "time" or shape == "min-jerk":
+        return shaped, info
+    return _shape_free(knots, check_period, info)
+
+
+def _shape_free(knots: Knots, check_period: float | None, shaped: RetimeInfo) -> tuple[Knots, RetimeInfo]:
+    """The shortest knot times at which the limits can be kept, the shape free, beside the min-jerk shape's."""
+    lim = knots.limits
+    bounds = {"position_min": lim.position_min, "position_max": lim.position_max}
+    bounds.update({q: getattr(lim, q) * (1.0 - KEEP_MARGIN) for q in ("velocity", "acceleration", "jerk")})
+    lower = upper = None
+    if knots.tolerance is not None and knots.n_knots > 2:
+        raise InputError(f"{knots.source}: retime: the shortest times with the shape free are for exact knots; "
+                         "with tolerance bands use shape='min-jerk' (--retime-shape min-jerk)", keyword="retime_shape")
+    unit = end_step(knots.sample_period, [knots.sample_period] + ([] if check_period is None else [check_period]))
+    try:
+        found = shortest_time(knots.times, knots.values, bounds, lower, upper, sample_period=unit,
+                              joints=knots.joints, starts=(shaped.times,))
+    except (InputError, NumericalError) as exc:
+        if str(exc).startswith(knots.source):
+            raise
+        raise type(exc)(f"{knots.source}: {exc}", keyword=exc.keyword or "retime") from None
+    table = knots.with_times(np.array([seconds(t) for t in found.times]))
+    cost = float(found.kept.cost.sum())
+    info = replace(shaped, times=table.times, duration=table.duration, jerk_cost=cost, optimum_duration=found.duration,
+                   optimum_jerk_cost=cost, iterations=int(found.evaluations), seconds=shaped.seconds + found.seconds,
+                   shape="free", shaped_duration=shaped.duration, refine=int(found.refine))
+    return table, info
+
+
+def _min_jerk_shaped(knots: Knots, objective: str, weight: float | None, check_period: float | None
+                     ) -> tuple[Knots, RetimeInfo]:
+    """The knot times for the min-jerk shape (the quintic through the knots), and how they were chosen."""
     weight = check_objective(objective, weight)
     if check_period is not None:
         check_period = number(check_period, knots.source, "check_period", positive=True, keyword="check_period")

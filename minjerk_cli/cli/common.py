@@ -61,6 +61,7 @@ OPTION_FOR = {
     "limits": "--limits",
     "jerk_weight": "--jerk-weight",
     "timestamps": "--timestamps",
+    "retime_shape": "--retime-shape",
 }
 
 

@@ -51,6 +51,7 @@ TRAJECTORY_FORMATS = ("csv", "ros")
 
 SnapTimesOption = Annotated[bool, typer.Option("--snap-times", help="Move every knot to its nearest sample first (the discrete methods need knots on the grid); the largest shift is reported.")]
 WaypointStatesOption = Annotated[Optional[str], typer.Option("--waypoint-states", metavar="keep|ignore", help="A ROS JointTrajectory's interior velocities/accelerations: meet them (keep; the default when every point gives them) or not (ignore).")]
+RetimeShapeOption = Annotated[Optional[str], typer.Option("--retime-shape", metavar="free|min-jerk", help="With --retime time: free (the default where the limits are kept: the shortest times any trajectory within the limits allows) or min-jerk (the shortest for the min-jerk shape).")]
 JerkWeightOption = Annotated[Optional[float], typer.Option("--jerk-weight", metavar="RHO", help="With --solver torque-change: the weight rho of jerk against torque change (default 0.01; 0 only when asked: ill-posed, see docs/dynamics.md).")]
 LimitsModeOption = Annotated[Optional[str], typer.Option("--limits", metavar="keep|report-only", help="keep: plan the least jerk within the joint limits for all t (the default where the method can: quintic); report-only: plan, then report violations.")]
 RosPointsOption = Annotated[str, typer.Option("--ros-points", metavar="samples|knots", help="With --format ros: one point per sample, or one per knot with exact velocities and accelerations (a quintic-interpolating controller plays back the plan exactly).")]
@@ -88,6 +89,7 @@ def plan_command(
     ros_points: RosPointsOption = "samples",
     limits_mode: LimitsModeOption = None,
     jerk_weight: JerkWeightOption = None,
+    retime_shape: RetimeShapeOption = None,
 ) -> None:
     """Plan minimum-jerk trajectories through the knots and write CSV, report.json and PNGs."""
     if fmt_name not in TRAJECTORY_FORMATS:
@@ -103,7 +105,8 @@ def plan_command(
                  ros_points=ros_points)
     planning = dict(method=solver, config=config, knot_tolerance=tolerance, output_period=output_period,
                     fit_duration=fit_duration, retime=retime, weight=weight, snap_times=snap_times,
-                    limits=limits_mode, **({} if jerk_weight is None else {"jerk_weight": jerk_weight}))
+                    limits=limits_mode, retime_shape=retime_shape,
+                    **({} if jerk_weight is None else {"jerk_weight": jerk_weight}))
     files = lib.expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":
@@ -182,8 +185,9 @@ def _timing(traj, written: bool) -> str:
         r = traj.retimed
         where = ("the times are in knots_retimed.yaml" if written else
                  "times " + ", ".join(f"{t:g}" for t in r.times))
-        parts.append(f"--retime {r.objective}: T = {r.duration:g} s (baseline {r.baseline_duration:g} s), jerk cost "
-                     f"{r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); {where}")
+        shape = "" if r.shaped_duration is None else f" with the shape free (min-jerk shape {r.shaped_duration:g} s)"
+        parts.append(f"--retime {r.objective}: T = {r.duration:g} s{shape} (baseline {r.baseline_duration:g} s), "
+                     f"jerk cost {r.jerk_cost:.4g} (baseline {r.baseline_jerk_cost:.4g}); {where}")
     return "; ".join(parts)
 
 

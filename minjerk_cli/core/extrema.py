@@ -3,7 +3,8 @@
 On each polynomial piece the largest |value| of a derivative is reached at an
 end of the piece or where the next derivative vanishes, so the extrema of the
 continuous trajectory come from the roots of the next derivative on every
-piece (scipy ``PPoly.roots``: companion-matrix eigenvalues, real ones kept),
+piece (companion-matrix eigenvalues of all pieces at once, each real part
+clipped into its piece a candidate),
 never from samples however dense.  Each extremum is evaluated on its piece
 (Horner, in the piece's local time) and rounded outwards by
 :data:`ROUNDING_ALLOWANCE` of the sum of the magnitudes of the terms: what
@@ -26,7 +27,7 @@ __all__ = ["ROUNDING_ALLOWANCE", "certificate", "piecewise_polynomial", "piece_e
 ROUNDING_ALLOWANCE = 1e-12
 
 METHOD = ("largest |value| of the continuous trajectory: every piece's ends and the real roots of the next "
-          f"derivative on it (scipy PPoly), rounded outwards by {ROUNDING_ALLOWANCE:g} of the sum of the "
+          f"derivative on it (companion-matrix eigenvalues), rounded outwards by {ROUNDING_ALLOWANCE:g} of the sum of the "
           "magnitudes of the piece's terms")
 
 
@@ -59,7 +60,7 @@ def piecewise_polynomial(spline: Any):
 
 
 def _horner(coef: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Values ``sum c_m s^(deg-m)`` of polynomials (coefficients (deg+1, n), highest first) and the sum of |terms|."""
+    """Values ``sum c_m s^(deg-m)`` (coefficients (deg+1, ...), highest first, broadcast to ``s``) and the sum of |terms|."""
     value = np.zeros(s.shape)
     size = np.zeros(s.shape)
     mag = np.abs(s)
@@ -67,6 +68,83 @@ def _horner(coef: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         value = value * s + row
         size = size * mag + np.abs(row)
     return value, size
+
+
+#: A leading coefficient this small against the largest of a polynomial on its piece (in the piece's
+#: unit variable) is dropped before its roots are taken: the root it adds lies far outside the piece.
+_NEGLIGIBLE_LEAD = 1e-13
+
+
+def _critical_points(slope: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """Candidate interior extrema: the real parts of the roots of every piece's slope, inside the piece.
+
+    ``slope`` (deg, n) are the coefficients of the n slopes (highest first),
+    ``width`` (n,) their pieces' widths.  Returns the local times (deg - 1, n)
+    of the candidates, a slot a slope of lower degree does not use at 0.
+    Every eigenvalue of the companion matrix is kept, clipped into its piece:
+    a candidate that is not an extremum only adds a value the polynomial
+    takes, so an inexact or complex root costs nothing.
+    """
+    deg, n = slope.shape[0] - 1, slope.shape[1]
+    local = np.zeros((max(deg, 0), n))
+    if deg < 1 or n == 0:
+        return local
+    # in the unit variable u = s / width, so the size test compares like with like
+    unit = slope * width[None, :] ** np.arange(deg, -1, -1)[:, None]
+    big = np.abs(unit).max(axis=0)
+    lead = np.zeros(n, dtype=np.int64)  # index of the first coefficient kept
+    for m in range(deg):
+        lead = np.where((lead == m) & (np.abs(unit[m]) <= _NEGLIGIBLE_LEAD * big), m + 1, lead)
+    for m in range(deg):  # one batch per degree deg - m
+        which = np.flatnonzero(lead == m)
+        d = deg - m
+        if which.size == 0:
+            continue
+        poly = unit[m:, which] / unit[m, which]  # monic, (d+1, w)
+        if d > 2:
+            comp = np.zeros((which.size, d, d))
+            comp[:, 0, :] = -poly[1:].T
+            comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+            roots = np.linalg.eigvals(comp).real
+        else:
+            roots = _small_roots(poly)  # (w, d)
+        local[:d, which] = (np.clip(roots, 0.0, 1.0) * width[which, None]).T
+    return local
+
+
+def _small_roots(poly: np.ndarray) -> np.ndarray:
+    """Roots of monic linear or quadratic polynomials (coefficients (d+1, w)), shape (w, d); the vertex for a complex pair."""
+    if poly.shape[0] == 2:
+        return -poly[1][:, None]
+    b, c = poly[1], poly[2]
+    disc = b * b - 4.0 * c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    q = -0.5 * (b + np.where(b < 0.0, -root, root))  # no cancellation: the larger root first
+    big = np.where(disc < 0.0, -0.5 * b, q)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        small = np.where((disc < 0.0) | (q == 0.0), big, c / q)
+    return np.stack([big, small], axis=1)
+
+
+def _extrema(c: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per column ``(max, its time, min, its time)`` of piecewise polynomials ``c`` (deg+1, m, K), rounded outwards."""
+    deg1, m, k = c.shape
+    width = np.diff(x)
+    flat = c.reshape(deg1, m * k)
+    wide = np.repeat(width, k)
+    # candidate slots: every piece's start, its end, the roots of its slope
+    s = np.concatenate([np.zeros((1, m * k)), wide[None, :]]
+                       + ([_critical_points(flat[:-1] * np.arange(deg1 - 1, 0, -1)[:, None], wide)]
+                          if deg1 > 1 else []))
+    value, size = _horner(flat[:, None, :], s)
+    allowance = ROUNDING_ALLOWANCE * size
+    slots = s.shape[0]
+    top = (value + allowance).reshape(slots * m, k)
+    bottom = (value - allowance).reshape(slots * m, k)
+    times = (x[:-1, None] + s.reshape(slots, m, k)).reshape(slots * m, k)
+    cols = np.arange(k)
+    i, j = np.argmax(top, axis=0), np.argmin(bottom, axis=0)  # the first of equals, slot-major
+    return top[i, cols], times[i, cols], bottom[j, cols], times[j, cols]
 
 
 def piece_extrema(c: np.ndarray, x: np.ndarray) -> tuple[float, float, float, float]:
@@ -87,35 +165,28 @@ def piece_extrema(c: np.ndarray, x: np.ndarray) -> tuple[float, float, float, fl
     >>> round(hi, 9), t_hi, round(lo, 9), t_lo
     (1.0, 1.0, -3.0, 3.0)
     """
-    from scipy.interpolate import PPoly
+    hi, t_hi, lo, t_lo = _extrema(np.asarray(c, dtype=float)[:, :, None], np.asarray(x, dtype=float))
+    return float(hi[0]), float(t_hi[0]), float(lo[0]), float(t_lo[0])
 
-    m = c.shape[1]
-    width = np.diff(x)
-    piece = np.concatenate([np.arange(m), np.arange(m)])
-    s = np.concatenate([np.zeros(m), width])
-    if c.shape[0] > 1:
-        slope = c[:-1] * np.arange(c.shape[0] - 1, 0, -1)[:, None]
-        roots = PPoly(slope, x).roots(discontinuity=False, extrapolate=False)
-        roots = roots[np.isfinite(roots)]
-        if roots.size:
-            at = np.clip(np.searchsorted(x, roots, side="right") - 1, 0, m - 1)
-            piece = np.concatenate([piece, at])
-            s = np.concatenate([s, np.clip(roots - x[at], 0.0, width[at])])
-    value, size = _horner(c[:, piece], s)
-    allowance = ROUNDING_ALLOWANCE * size
-    top, bottom = value + allowance, value - allowance
-    i, j = int(np.argmax(top)), int(np.argmin(bottom))
-    return float(top[i]), float(x[piece[i]] + s[i]), float(bottom[j]), float(x[piece[j]] + s[j])
+
+def _pieces(rep: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(c, x)`` of a continuous form: its own ``pieces`` when it has them, else its ``spline``'s."""
+    pieces = getattr(rep, "pieces", None)
+    if pieces is not None:
+        return pieces
+    pp = piecewise_polynomial(getattr(rep, "spline", None))
+    return None if pp is None else (pp.c, pp.x)
 
 
 def certificate(rep: Any) -> Certificate | None:
-    """The exact extrema of a continuous form with a piecewise-polynomial ``spline``, or None without one.
+    """The exact extrema of a piecewise-polynomial continuous form, or None for any other.
 
     Parameters
     ----------
     rep : Continuous
-        A method's continuous form; its ``spline`` attribute (a scipy
-        ``BSpline`` or ``PPoly``, columns last) is examined.
+        A method's continuous form: its ``pieces`` (``PPoly`` coefficients
+        and breakpoints) when it has them, else its ``spline`` attribute (a
+        scipy ``BSpline`` or ``PPoly``, columns last).
 
     Returns
     -------
@@ -129,23 +200,28 @@ def certificate(rep: Any) -> Certificate | None:
     >>> round(float(cert.peak["velocity"][0]), 9), round(float(cert.peak_time["velocity"][0]), 9)
     (1.875, 0.5)
     """
-    pp = piecewise_polynomial(getattr(rep, "spline", None))
-    if pp is None:
+    pieces = _pieces(rep)
+    if pieces is None:
         return None
-    c = np.asarray(pp.c, dtype=float)
+    c = np.asarray(pieces[0], dtype=float)
     c = c.reshape(c.shape[0], c.shape[1], -1)
-    x = np.asarray(pp.x, dtype=float)
-    k = c.shape[2]
-    hi, hi_t, lo, lo_t = (np.empty(k) for _ in range(4))
-    peak = {name: np.empty(k) for name, _ in DERIVATIVES}
-    peak_time = {name: np.empty(k) for name, _ in DERIVATIVES}
-    for j in range(k):
-        hi[j], hi_t[j], lo[j], lo_t[j] = piece_extrema(c[:, :, j], x)
-        for name, order in DERIVATIVES:
-            deg = c.shape[0] - 1
+    x = np.asarray(pieces[1], dtype=float)
+    deg, k = c.shape[0] - 1, c.shape[2]
+    # the position and its derivatives side by side as columns of one table (leading zeros pad the
+    # lower degrees), so all their extrema come from one batch of roots
+    orders = [order for _, order in DERIVATIVES]
+    table = np.zeros((deg + 1, c.shape[1], k * (1 + len(orders))))
+    table[:, :, :k] = c
+    for i, order in enumerate(orders, start=1):
+        if order <= deg:
             scale = np.array([math.perm(deg - m, order) for m in range(deg + 1 - order)], dtype=float)
-            d = c[:deg + 1 - order, :, j] * scale[:, None]
-            top, t_top, bottom, t_bottom = piece_extrema(d, x) if d.shape[0] else (0.0, 0.0, 0.0, 0.0)
-            peak[name][j], peak_time[name][j] = (top, t_top) if top >= -bottom else (-bottom, t_bottom)
-    return Certificate(position_min=lo, position_max=hi, position_min_time=lo_t, position_max_time=hi_t,
-                       peak=peak, peak_time=peak_time, pieces=int(x.size - 1), method=METHOD)
+            table[order:, :, i * k:(i + 1) * k] = c[:deg + 1 - order] * scale[:, None, None]
+    top, t_top, bottom, t_bottom = _extrema(table, x)
+    up = top >= -bottom
+    peak_all, time_all = np.where(up, top, -bottom), np.where(up, t_top, t_bottom)
+    peak, peak_time = {}, {}
+    for i, (name, _) in enumerate(DERIVATIVES, start=1):
+        peak[name], peak_time[name] = peak_all[i * k:(i + 1) * k], time_all[i * k:(i + 1) * k]
+    return Certificate(position_min=bottom[:k], position_max=top[:k], position_min_time=t_bottom[:k],
+                       position_max_time=t_top[:k], peak=peak, peak_time=peak_time, pieces=int(x.size - 1),
+                       method=METHOD)

@@ -91,7 +91,8 @@ def kept_form(problem: Problem, config: dict, values: np.ndarray, start, end) ->
                                       f" (quintic B-spline, {kept.refine} pieces per knot interval, {kept.solver})"),
         "limits_cost_unconstrained": kept.cost_quintic.tolist(),
         "limits_cost_kept": kept.cost.tolist(),
-        "limits_cost_at_twice_the_pieces": None if kept.cost_fine is None else kept.cost_fine.tolist(),
+        "limits_cost_at_twice_the_pieces": None if kept.cost_fine is None else
+        [float(c) if np.isfinite(c) else None for c in kept.cost_fine],
         "limits_active": [f"{problem.column_names[a.joint]} {a.quantity} {a.side} at t = {a.time:.6g} s"
                           for a in kept.active][:50],
         "limits_status": list(kept.status),

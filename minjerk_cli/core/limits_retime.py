@@ -55,8 +55,8 @@ class ShortestTime:
     kept : KeptLimits
         The least-jerk trajectory that keeps the limits at ``times`` (at the test's refinement).
     from_given, from_segments : float
-        Duration reached from start (a), the given allocation, and from start (b), the per-segment
-        minimum times [s].
+        Duration reached from start (a), the given allocation (or, when the caller gives ``starts``, the
+        first of them instead), and from start (b), the per-segment minimum times [s].
     given_uniform, segments_uniform : float
         The same starts after their uniform stretch alone, before the sweeps [s].
     refine : int
@@ -110,7 +110,7 @@ class _Test:
 
 def shortest_time(times, values, limits, start=None, end=None, *, refine: int = RETIME_REFINE,
                   sample_period: float | None = None, solver: str = "clarabel", rtol: float = 1e-3,
-                  max_sweeps: int = 12, joints=None) -> ShortestTime:
+                  max_sweeps: int = 12, joints=None, starts=()) -> ShortestTime:
     """Knot times of least duration at which the limits can be kept, the shape free.
 
     Parameters
@@ -133,6 +133,9 @@ def shortest_time(times, values, limits, start=None, end=None, *, refine: int = 
     max_sweeps : int
         Coordinate sweeps per start at most.
     joints : sequence of str, optional
+    starts : sequence of array_like, optional
+        Further knot times (L,) to start from, e.g. the min-jerk shape's shortest: the result is never
+        slower than a uniform stretch of any start.
 
     Returns
     -------
@@ -167,21 +170,49 @@ def shortest_time(times, values, limits, start=None, end=None, *, refine: int = 
     lower = _lower_bounds(prob, unit)
     given = np.diff(prob.times) if unit is None else np.maximum(np.rint(np.diff(prob.times) / unit), 1.0)
     segments = _segment_minimum(prob, refine, solver, unit, lower)
+    extra = [np.diff(np.asarray(t, dtype=float)) if unit is None else
+             np.maximum(np.rint(np.diff(np.asarray(t, dtype=float)) / unit), 1.0) for t in starts]
     results, sweeps = [], 0
-    for first in (given, segments):
+    # a start the caller found (the min-jerk shape's optimum) stands in for the given times it improved on
+    for first in (extra[0], segments, *extra[1:]) if extra else (given, segments):
         d = _uniform(test, first, unit, rtol)
         uniform = float(d.sum())
         d, made = _sweeps(test, d, lower, unit, rtol, max_sweeps)
         sweeps += made
         results.append((float(d.sum()), uniform, d))
     best = min(results, key=lambda r: r[0])[2]
-    out_times = test.times(best)
-    kept = keep_limits(out_times, prob.values, prob.limits, prob.start_state, prob.end_state, refine=refine,
-                       solver=solver, compare=False, joints=prob.joint_names)
+    out_times, kept = _final(prob, test, best, unit, refine, solver, rtol)
     scale = 1.0 if unit is None else unit
     return ShortestTime(out_times, float(out_times[-1] - out_times[0]), kept, results[0][0] * scale,
                         results[1][0] * scale, results[0][1] * scale, results[1][1] * scale, refine,
                         test.evaluations, sweeps, _time.perf_counter() - began)
+
+
+#: Stretches of (1 + rtol) the final solve may take when the solver turns down times its test accepted.
+_FINAL_TRIES = 6
+
+
+def _final(prob: LimitProblem, test: _Test, best: np.ndarray, unit: float | None, refine: int, solver: str,
+           rtol: float) -> tuple[np.ndarray, KeptLimits]:
+    """The kept-limits trajectory at the best durations, slowed by a hair where the solver's verdict wavers.
+
+    At the feasibility boundary an interior-point solver may call the same program feasible once and
+    infeasible the next (the tolerance of its certificates); a stretch by the search's own accuracy
+    takes the times back inside.
+    """
+    durations = np.asarray(best, dtype=float)
+    for attempt in range(_FINAL_TRIES):
+        out_times = test.times(durations)
+        try:
+            return out_times, keep_limits(out_times, prob.values, prob.limits, prob.start_state, prob.end_state,
+                                          refine=refine, solver=solver, compare=False, joints=prob.joint_names)
+        except NumericalError:
+            if attempt == _FINAL_TRIES - 1:
+                raise
+            durations = durations * (1.0 + rtol)
+            if unit is not None:
+                durations = np.ceil(durations - 1e-9)
+    raise AssertionError("unreachable")
 
 
 def _lower_bounds(prob: LimitProblem, unit: float | None) -> np.ndarray:

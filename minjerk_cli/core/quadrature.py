@@ -2,29 +2,64 @@
 
 from __future__ import annotations
 
+from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from minjerk_cli.core.piecewise_eval import derivative_coefficients
 
 if TYPE_CHECKING:
     from minjerk_cli.model.result import Continuous
 
 __all__ = ["GAUSS_NODES", "continuous_cost", "continuous_gram"]
 
-#: Gauss-Legendre nodes per knot interval for continuous integrals: exact for
-#: polynomials up to degree 39, and the trig spline's jerk^2 is a trigonometric
-#: polynomial of low order on an interval of at most ~pi radians.
+#: Gauss-Legendre nodes per knot interval for continuous integrals of a form
+#: without polynomial pieces: exact for polynomials up to degree 39, and the
+#: trig spline's jerk^2 is a trigonometric polynomial of low order on an
+#: interval of at most ~pi radians.
 GAUSS_NODES = 20
+
+
+@cache
+def _gauss(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (computed once per count)."""
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    x.flags.writeable = False
+    w.flags.writeable = False
+    return x, w
+
+
+def _piece_jerk(pieces: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Jerk of polynomial pieces at just enough Gauss nodes for its square to integrate exactly."""
+    c, x = pieces
+    c = np.asarray(c, dtype=float)
+    c = c.reshape(c.shape[0], c.shape[1], -1)
+    jerk = derivative_coefficients(c, 3)  # (deg-2, m, K), highest power first
+    count = max(1, jerk.shape[0])  # jerk^2 has degree 2 (deg-3): count nodes are exact up to 2 count - 1
+    nodes, weights = _gauss(count)
+    x = np.asarray(x, dtype=float)
+    half = 0.5 * np.diff(x)
+    tau = half[:, None] * (1.0 + nodes[None, :])  # (m, G) local times
+    value = np.broadcast_to(jerk[0][:, None, :], tau.shape + (c.shape[2],)).copy()
+    for row in jerk[1:]:
+        value *= tau[:, :, None]
+        value += row[:, None, :]
+    return value, half[:, None] * weights[None, :]
 
 
 def _gauss_jerk(rep: Continuous) -> tuple[np.ndarray, np.ndarray]:
     """Jerk at Gauss-Legendre nodes of every breakpoint interval, and the quadrature weights.
 
     Returns ``jerk`` of shape (I, G, K) and ``w`` of shape (I, G) such that
-    ``sum w * f`` is the integral of ``f`` (exact for polynomials of degree
-    < 2 G on each interval, so for the squared jerk of a quintic).
+    ``sum w * f`` is the integral of ``f``: for polynomial pieces (a form
+    with ``pieces``) exact with the fewest nodes, else with
+    :data:`GAUSS_NODES` (exact for degree < 2 G on each interval).
     """
-    nodes, weights = np.polynomial.legendre.leggauss(GAUSS_NODES)
+    pieces = getattr(rep, "pieces", None)
+    if pieces is not None:
+        return _piece_jerk(pieces)
+    nodes, weights = _gauss(GAUSS_NODES)
     edges = np.asarray(rep.breakpoints, dtype=float)
     left, right = edges[:-1], edges[1:]
     half = 0.5 * (right - left)

@@ -83,6 +83,14 @@ class RetimeInfo:
     iterations : int
     seconds : float
         Wall time of the optimization [s].
+    shape : {"min-jerk", "free"}
+        ``"free"``: the times are the shortest at which some trajectory keeps
+        the limits for all t (the plan then keeps them, the shape free);
+        ``"min-jerk"``: the shortest at which the min-jerk shape keeps them.
+    shaped_duration : float or None
+        With ``shape="free"``: the min-jerk shape's own shortest duration [s], for comparison.
+    refine : int or None
+        With ``shape="free"``: pieces per knot interval the times were found feasible at (the plan uses them).
     """
 
     objective: str
@@ -96,6 +104,9 @@ class RetimeInfo:
     optimum_jerk_cost: float
     iterations: int
     seconds: float
+    shape: str = "min-jerk"
+    shaped_duration: float | None = None
+    refine: int | None = None
 
 
 @dataclass(eq=False)

@@ -322,7 +322,11 @@ def build_report(traj: Trajectory) -> dict:
                             "optimum_duration": r.optimum_duration, "optimum_jerk_cost": r.optimum_jerk_cost,
                             "snap_jerk_cost_change": r.jerk_cost - r.optimum_jerk_cost,
                             "snap_duration_change": r.duration - r.optimum_duration,
-                            "iterations": r.iterations, "seconds": r.seconds}
+                            "iterations": r.iterations, "seconds": r.seconds, "shape": r.shape,
+                            "shaped_duration": r.shaped_duration, "refine": r.refine}
+    if traj.snapped is not None:
+        shift, knot = traj.snapped.largest
+        report["snap_times"] = {"shifts": traj.snapped.shifts.tolist(), "largest_shift": shift, "knot": knot}
     if traj.fit is not None:
         report["fit_duration"] = {"duration": traj.fit.duration, "estimate": traj.fit.estimate,
                                   "original_duration": traj.fit.original_duration, "tried": traj.fit.tried}

@@ -19,7 +19,10 @@ from functools import cache
 
 import numpy as np
 
-__all__ = ["hermite_basis", "jerk_gram", "min_jerk_pieces", "piece_coefficients"]
+from minjerk_cli.core.linalg import lapack, spd_banded_solve
+from minjerk_cli.errors import NumericalError
+
+__all__ = ["hermite_basis", "jerk_gram", "min_jerk_pieces", "natural_states", "piece_coefficients"]
 
 
 @cache
@@ -42,7 +45,9 @@ def hermite_basis() -> np.ndarray:
         for order in range(3):
             falling = np.array([np.prod(np.arange(c - order + 1, c + 1)) if c >= order else 0.0 for c in powers])
             rows.append(falling * np.where(powers >= order, s ** np.maximum(powers - order, 0), 0.0))
-    return np.linalg.inv(np.array(rows)).T
+    # the exact coefficients are multiples of 1/2: rounding removes what the inversion lost (the
+    # knot states amplify a 1e-14 error in the basis by the conditioning of uneven spacing)
+    return np.round(2.0 * np.linalg.inv(np.array(rows)).T) / 2.0
 
 
 @cache
@@ -54,7 +59,7 @@ def jerk_gram() -> np.ndarray:
         for n in range(6):
             prod = np.polynomial.polynomial.polymul(third[m], third[n])
             gram[m, n] = np.polynomial.polynomial.polyval(1.0, np.polynomial.polynomial.polyint(prod))
-    return gram
+    return np.round(gram)  # integers (the entries of the jerk Gram of the quintic Hermite basis)
 
 
 def _piece_forms(durations: np.ndarray) -> np.ndarray:
@@ -116,6 +121,82 @@ def min_jerk_pieces(times: np.ndarray, values: np.ndarray, velocity: np.ndarray,
         solution = splu(whole[unknown][:, unknown].tocsc()).solve(np.asarray(rhs))
         flat[np.ix_(unknown, cols_p)] = solution.reshape(unknown.size, cols_p.size)
     return flat.reshape(n_knots, 3, n_cols)
+
+
+def natural_states(times: np.ndarray, values: np.ndarray, start: tuple[np.ndarray, np.ndarray],
+                   end: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Position, velocity and acceleration at every knot of the C4 quintic through the knots, (L, 3, K).
+
+    Parameters
+    ----------
+    times : ndarray, shape (L,)
+        Knot times [s], increasing.
+    values : ndarray, shape (L, K)
+        Knot positions [units].
+    start, end : tuple of ndarray (K,)
+        ``(velocity, acceleration)`` at the first and the last knot.
+
+    Notes
+    -----
+    The interior states minimize the jerk integral (what
+    :func:`min_jerk_pieces` gives with none of them given): a block
+    tridiagonal system in 2 x 2 blocks, symmetrically scaled to a unit
+    diagonal and solved by banded Cholesky, every column a right-hand side.
+
+    Examples
+    --------
+    >>> t = np.array([0.0, 1.0, 2.0]); x = np.array([[0.0], [1.0], [0.0]])
+    >>> rest = (np.zeros(1), np.zeros(1))
+    >>> states = natural_states(t, x, rest, rest)
+    >>> abs(float(states[1, 1, 0])) < 1e-12, round(float(states[1, 2, 0]), 6)
+    (True, -6.666667)
+    """
+    n_knots, n_cols = values.shape
+    states = np.empty((n_knots, 3, n_cols))
+    states[:, 0] = values
+    states[0, 1], states[0, 2] = start
+    states[-1, 1], states[-1, 2] = end
+    inner = n_knots - 2
+    if inner <= 0:
+        return states
+    forms = _piece_forms(np.diff(times))  # (P, 6, 6) over (p0, v0, a0, p1, v1, a1)
+    diag = forms[:-1, 4:, 4:] + forms[1:, 1:3, 1:3]  # (L-2, 2, 2): knot i's own block
+    upper = forms[1:-1, 1:3, 4:]  # (L-3, 2, 2): knot i with knot i+1
+    # right-hand side: minus the coupling of the unknowns to the known positions and end states
+    rhs = -(np.einsum("iab,ibk->iak", forms[:-1, 4:][:, :, [0, 3]], np.stack([values[:-2], values[1:-1]], axis=1))
+            + np.einsum("iab,ibk->iak", forms[1:, 1:3][:, :, [0, 3]], np.stack([values[1:-1], values[2:]], axis=1)))
+    rhs[0] -= forms[0, 4:, 1:3] @ states[0, 1:]
+    rhs[-1] -= forms[-1, 1:3, 4:] @ states[-1, 1:]
+    s_v, s_a = 1.0 / np.sqrt(diag[:, 0, 0]), 1.0 / np.sqrt(diag[:, 1, 1])
+    size = 2 * inner
+    ab = np.zeros((4, size), order="F")  # LAPACK upper band storage, kd = 3: ab[3 + i - j, j] = A[i, j]
+    ab[3] = 1.0
+    ab[2, 1::2] = diag[:, 0, 1] * s_v * s_a
+    ab[1, 2::2] = upper[:, 0, 0] * s_v[:-1] * s_v[1:]  # (v_i, v_{i+1})
+    ab[2, 2::2] = upper[:, 1, 0] * s_a[:-1] * s_v[1:]  # (a_i, v_{i+1})
+    ab[0, 3::2] = upper[:, 0, 1] * s_v[:-1] * s_a[1:]  # (v_i, a_{i+1})
+    ab[1, 3::2] = upper[:, 1, 1] * s_a[:-1] * s_a[1:]  # (a_i, a_{i+1})
+    scale = np.stack([s_v, s_a], axis=1)[:, :, None]  # (L-2, 2, 1)
+    factor = ab.copy(order="F")
+    x, info = spd_banded_solve(factor, np.asfortranarray((rhs * scale).reshape(size, n_cols)))
+    if info != 0:
+        raise NumericalError(f"the quintic's knot states: the banded system is not positive definite "
+                             f"(LAPACK info {info}; knot times too unevenly spaced?)")
+    u = x.reshape(inner, 2, n_cols) * scale
+    # one step of iterative refinement: the residual is the jump of jerk and snap at the knots, which
+    # the plain solve leaves at about 1e-10 of their size where the spacing varies
+    residual = rhs - np.einsum("iab,ibk->iak", diag, u)
+    residual[:-1] -= np.einsum("iab,ibk->iak", upper, u[1:])
+    residual[1:] -= np.einsum("iba,ibk->iak", upper, u[:-1])
+    correction, _ = _band_solve_factored(factor, np.asfortranarray((residual * scale).reshape(size, n_cols)))
+    states[1:-1, 1:] = u + correction.reshape(inner, 2, n_cols) * scale
+    return states
+
+
+def _band_solve_factored(factor: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, int]:
+    """Solve with a banded Cholesky factor :func:`spd_banded_solve` left in ``ab``."""
+    x, info = lapack().dpbtrs(factor, rhs, lower=0, overwrite_b=1)
+    return x, int(info)
 
 
 def piece_coefficients(times: np.ndarray, states: np.ndarray) -> np.ndarray:

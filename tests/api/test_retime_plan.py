@@ -52,7 +52,8 @@ def test_retime_jerk_lowers_the_puma_cost_by_30_percent(tmp_path):
 
 
 def test_retime_time_beats_fit_duration_and_passes_check_at_1khz(tmp_path):
-    fast, fast_report = plan_cli(tmp_path, "time", LIMITED, "--retime", "time")
+    # the min-jerk shape's times (the shape-free ones: tests/api/test_retime_shape_free.py)
+    fast, fast_report = plan_cli(tmp_path, "time", LIMITED, "--retime", "time", "--retime-shape", "min-jerk")
     # the min-jerk shape stretched onto the limits: what retime compares with
     _, fit_report = plan_cli(tmp_path, "fit", LIMITED, "--fit-duration", "--limits", "report-only")
     assert fast_report["duration"] <= 0.65 * fit_report["duration"]
@@ -81,17 +82,18 @@ def random_table(seed: int, n_knots: int = 20, joints: int = 6, h: float = 0.001
 def test_twenty_random_knots_retime_time_beats_uniform_scaling():
     table = random_table(0)
     fit = mj.plan(table, fit_duration=True, limits="report-only")
-    fast = mj.plan(table, retime="time")
+    fast = mj.plan(table, retime="time", retime_shape="min-jerk")
     assert fast.knots.duration <= 0.80 * fit.knots.duration
     assert fast.retimed.baseline_duration == fit.knots.duration
     assert fast.violations == [] and fit.violations == []
     assert within_limits_at(fast.knots, 0.001)
     # deterministic, and the same optimum from other starting times
-    again = mj.retime(table, "time")
+    again = mj.retime(table, "time", shape="min-jerk")
     np.testing.assert_array_equal(again.times, fast.knots.times)
     rng = np.random.default_rng(3)
     other = table.with_times(np.concatenate([[0.0], np.cumsum(rng.uniform(1.0, 3.0, 19))]).round(3))
-    assert mj.retime(other, "time").duration == pytest.approx(fast.knots.duration, rel=1e-6, abs=2e-3)
+    assert mj.retime(other, "time", shape="min-jerk").duration == pytest.approx(fast.knots.duration, rel=1e-6,
+                                                                                 abs=2e-3)
 
 
 def test_time_jerk_weight_trades_duration_for_jerk():
@@ -99,7 +101,7 @@ def test_time_jerk_weight_trades_duration_for_jerk():
     quick = mj.plan(table, retime="time-jerk", weight=1.0).retimed
     calm = mj.plan(table, retime="time-jerk", weight=0.5).retimed
     assert quick.duration <= calm.duration and quick.jerk_cost >= calm.jerk_cost
-    assert quick.duration == pytest.approx(mj.retime(table, "time").duration, rel=1e-3)
+    assert quick.duration == pytest.approx(mj.retime(table, "time", shape="min-jerk").duration, rel=1e-3)
 
 
 @pytest.mark.parametrize("args, pattern", [
@@ -149,7 +151,7 @@ def test_retime_time_on_a_coarse_grid_stretches_until_feasible():
 def test_retime_time_with_generous_limits_gives_the_shortest_grid_motion():
     table = mj.Knots(times=[0, 1, 2, 3], values=[[0.0], [1.0], [2.0], [3.0]], sample_period=0.01,
                      limits={"j1": {"velocity": 1e4, "acceleration": 1e6, "jerk": 1e8}})
-    assert mj.retime(table, "time").times.tolist() == [0.0, 0.03, 0.06, 0.09]
+    assert mj.retime(table, "time", shape="min-jerk").times.tolist() == [0.0, 0.03, 0.06, 0.09]
 
 
 @pytest.mark.parametrize("name, output_period", [("puma560_limits.yaml", None), ("puma560_limits.yaml", 0.01),

@@ -135,9 +135,10 @@ def test_joint_trajectory_needs_a_sample_period(tmp_path):
 
 @pytest.mark.slow
 def test_joint_trajectory_off_the_grid_gets_the_grid_hint(tmp_path):
+    # interior knots may be anywhere for the quintic, but the output grid ends at the end time
     r = run(["plan", ROS_PUMA, "--sample-period", "0.3", "--out", tmp_path / "o"], tmp_path)
-    one_line_error(r, r"times\[1\]: knot 2 at t = 5 s is not on the sample grid of h = 0\.3 s \(16\.6667 samples\); "
-                      r"use a multiple of h, e\.g\. 4\.8 or 5\.1$")
+    one_line_error(r, r"times\[7\]: the last knot at t = 35 s is not on the sample grid of h = 0\.3 s \(116\.667 "
+                      r"samples\): the output ends at the end time, so use a multiple of h, e\.g\. 34\.8 or 35\.1$")
 
 
 @pytest.mark.slow
@@ -163,7 +164,9 @@ def test_joint_trajectory_end_velocities_become_boundary_states(tmp_path):
 def limited(tmp_path_factory):
     work = tmp_path_factory.mktemp("limits")
     out = work / "plan"
-    r = run(["plan", PUMA, "--urdf", URDF, "--joint-limits", MOVEIT, "--no-plots", "-q", "--out", out], work)
+    # the PUMA's 35 s break these limits: planned and reported, as a check of the report (kept limits refuse them)
+    r = run(["plan", PUMA, "--urdf", URDF, "--joint-limits", MOVEIT, "--limits", "report-only", "--no-plots", "-q",
+             "--out", out], work)
     assert r.returncode == 0, r.stderr
     return work, out, json.loads((out / "report.json").read_text())
 

@@ -169,8 +169,8 @@ def test_the_strategies_reach_both_outcomes():
         good = "".join(f'<joint name="{j}" type="revolute"><limit lower="-3" upper="3" velocity="2"/></joint>'
                        for j in JOINTS)
         (tmp / "robot.urdf").write_text(f'<robot name="r">{good}</robot>', encoding="utf-8")
-        ok = CliRunner().invoke(app, ["plan", str(PUMA), "--urdf", str(tmp / "robot.urdf"), "--no-plots", "-q",
-                                      "--out", str(tmp / "o1")])
+        ok = CliRunner().invoke(app, ["plan", str(PUMA), "--urdf", str(tmp / "robot.urdf"), "--limits", "report-only",
+                                      "--no-plots", "-q", "--out", str(tmp / "o1")])
         assert ok.exit_code in (0, 1) and (tmp / "o1" / "report.json").is_file()
         (tmp / "bad.urdf").write_text('<robot><joint name="j1" type="revolute"><limit velocity="x"/></joint></robot>',
                                       encoding="utf-8")

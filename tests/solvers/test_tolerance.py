@@ -244,7 +244,8 @@ def test_tolerance_matches_the_enumerated_qp(case):
 def test_tolerance_cost_does_not_increase_as_the_bands_grow(case, factors):
     index, values, tol, h = case
     table = make_table(index, values, h)
-    exact = run("exact", Problem.from_knots(table))
+    # the tolerance solver works in the piecewise factorization: with no room it is that exact solve, bit for bit
+    exact = run("exact", Problem.from_knots(table), exact={"method": "piecewise"})
     exact_cost = discrete_cost(exact.samples, h)
     previous = None
     for s in [0.0, *sorted(factors)]:
