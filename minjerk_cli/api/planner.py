@@ -23,7 +23,7 @@ from minjerk_cli.api.retiming import retime_with_info
 from minjerk_cli.api.torques import effort_fit, torque_score
 from minjerk_cli.core import metrics
 from minjerk_cli.core.resample import output_times, resample
-from minjerk_cli.core.snap import snap_nearest
+from minjerk_cli.core.snap import end_step, snap_nearest
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.io import config as config_module
 from minjerk_cli.model.grid import GRID_RTOL, seconds
@@ -280,7 +280,7 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
             _attach_output(traj, output_period, fitting=fit_duration)
         return traj
 
-    traj = _fitted(knots, make, _keeps(knots, method, cfg), output_period) if fit_duration else make(knots)
+    traj = _timed(knots, make, _keeps(knots, method, cfg), fit_duration, retimed is not None, output_period)
     traj.retimed, traj.snapped = retimed, snapped
     return traj
 
@@ -296,8 +296,9 @@ def _retimed(knots: Knots, method: str, cfg: dict, retime: str | None, weight: f
         if shape is not None:
             raise InputError("retime_shape: only with retime='time'", keyword="retime_shape")
         return knots, None
-    if shape is None:
-        shape = "free" if retime == "time" and _keeps(knots, method, cfg) else "min-jerk"
+    if shape is None:  # the shape-free search plans exact knots: with bands the min-jerk timing
+        free = retime == "time" and _keeps(knots, method, cfg) and knots.tolerance is None
+        shape = "free" if free else "min-jerk"
     elif shape == "free" and not _keeps(knots, method, cfg):
         raise InputError(f"retime_shape: 'free' times are planned with the limits kept, which the {method} method "
                          f"{'does not do' if cfg['limits']['mode'] != 'report-only' else 'is not asked to do'}",
@@ -306,6 +307,24 @@ def _retimed(knots: Knots, method: str, cfg: dict, retime: str | None, weight: f
     if info.refine:
         cfg["limits"]["refine"] = info.refine * -(-int(cfg["limits"]["refine"]) // info.refine)
     return table, info
+
+
+def _timed(knots: Knots, make: Callable[[Knots], Trajectory], keeps: bool, fit_duration: bool, retimed: bool,
+           output_period: float | None) -> Trajectory:
+    """The plan at the duration asked for: fitted, or retimed and then within the effort limits."""
+    if fit_duration:
+        return _fitted(knots, make, keeps, output_period)
+    traj = make(knots)
+    if retimed and _has_efforts(knots):  # the knot times for the kinematic limits, then a uniform stretch
+        # knot times chosen freely rarely stay on the grid under a uniform stretch: only the end need be
+        step = end_step(knots.sample_period, [knots.sample_period, *([] if output_period is None else [output_period])])
+        traj = effort_fit(traj, make, step, floor=traj.knots.duration)
+    return traj
+
+
+def _has_efforts(knots: Knots) -> bool:
+    """True when the table's dynamics model has an effort limit on some joint."""
+    return knots.robot is not None and bool(np.isfinite(knots.robot.effort_limits()).any())
 
 
 def _keeps(knots: Knots, method: str, cfg: dict) -> bool:
@@ -322,8 +341,7 @@ def _fitted(knots: Knots, make: Callable[[Knots], Trajectory], keeps: bool = Fal
     is stretched until it meets them.
     """
     periods = None if output_period is None else [output_period]
-    robot = knots.robot
-    effort = robot is not None and bool(np.isfinite(robot.effort_limits()).any())
+    effort = _has_efforts(knots)
     lim = knots.limits
     rates = lim is not None and any(np.isfinite(getattr(lim, q)).any() for q in ("velocity", "acceleration", "jerk"))
     alone = effort and not rates
@@ -335,7 +353,7 @@ def _fitted(knots: Knots, make: Callable[[Knots], Trajectory], keeps: bool = Fal
     else:
         found = fit(knots, make)
     if effort:
-        plan = effort_fit(found.plan, make, fit_step(knots, periods), shrink=alone)
+        plan = effort_fit(found.plan, make, fit_step(knots, periods), floor=0.0 if alone else found.duration)
         found = FitResult(duration=plan.knots.duration, plan=plan, estimate=found.estimate, tried=found.tried)
     traj = found.plan
     traj.fit = FitInfo(duration=found.duration, original_duration=knots.duration, estimate=found.estimate,

@@ -89,20 +89,33 @@ def torque_score(knots: Knots, times: np.ndarray, positions: np.ndarray, derivat
                        ratio=ratio, torque_rate_cost=rate, violations=_intervals(knots, times, torques, effort))
 
 
-def effort_fit(traj, make: Callable[[Knots], object], step: float, shrink: bool) -> object:
-    """The plan stretched (or, with ``shrink``, compressed) until its largest |torque| / effort is 1 on the grid.
+def effort_fit(traj, make: Callable[[Knots], object], step: float, floor: float = 0.0) -> object:
+    """The plan re-timed uniformly until its largest |torque| / effort is 1 on the duration grid.
 
-    ``step`` is the duration grid [s]; without ``shrink`` the duration only grows (another limit set it).
+    ``step`` is the duration grid [s]; the duration never goes below ``floor`` (what another limit set).
+    A shape that changes with the duration (limits kept) is re-planned and re-stretched; the shortest
+    plan found within the efforts is returned.
     """
+    best = None
     for _ in range(_EFFORT_ROUNDS):
         knots = traj.knots
-        q, qd, qdd = _states(knots, traj.times, traj.result.samples, traj.derivatives, traj.result.continuous)
-        factor = uniform_stretch_for_effort(knots.robot, q, qd, qdd).factor
-        if factor <= 1.0 and (not shrink or factor <= 0):
-            return traj
-        duration = math.ceil(knots.duration * factor / step - 1e-9) * step
-        if duration == knots.duration or (not shrink and duration < knots.duration):
-            return traj
-        traj = make(knots.with_duration(seconds(duration), anywhere=not knots.on_grid))
-        shrink = False  # after the closed-form step only ever slower, so the loop ends
-    return traj
+        factor = _factor(traj)
+        if factor <= 1.0 and (best is None or knots.duration < best.knots.duration):
+            best = traj
+        target = max(floor, math.ceil(knots.duration * max(factor, 0.0) / step - 1e-9) * step)
+        if target == knots.duration or (best is not None and target >= best.knots.duration and factor <= 1.0):
+            break
+        if best is not None and target >= best.knots.duration:
+            break
+        traj = make(knots.with_duration(seconds(target), anywhere=True))
+    while best is None:  # still over an effort after the rounds: only slower from here
+        traj = make(traj.knots.with_duration(seconds(traj.knots.duration + step), anywhere=True))
+        best = traj if _factor(traj) <= 1.0 else None
+    return best
+
+
+def _factor(traj) -> float:
+    """The uniform stretch that brings the plan's largest |torque| to its effort limit (closed form)."""
+    knots = traj.knots
+    q, qd, qdd = _states(knots, traj.times, traj.result.samples, traj.derivatives, traj.result.continuous)
+    return uniform_stretch_for_effort(knots.robot, q, qd, qdd).factor

@@ -13,6 +13,7 @@ from minjerk_cli.core.limits_input import InfeasibleLimitsError
 from minjerk_cli.core.limits_qp import KeptLimits, keep_limits
 from minjerk_cli.errors import InputError
 from minjerk_cli.model.problem import Problem
+from minjerk_cli.splines.quintic import exact_at_knots
 
 __all__ = ["KEEP_MARGIN", "KeptForm", "kept_form", "wants_kept"]
 
@@ -38,11 +39,8 @@ class KeptForm:
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         out = self.spline(t, nu)
-        if nu == 0 and t.ndim == 1 and t.size:
-            at = np.searchsorted(self.knot_times, t).clip(0, self.knot_times.size - 1)
-            hit = self.knot_times[at] == t
-            if hit.any():
-                out[hit] = self.values[at[hit]]
+        if nu == 0:
+            exact_at_knots(out, t, self.knot_times, self.values)
         return out
 
 

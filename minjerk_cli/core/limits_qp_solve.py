@@ -79,7 +79,13 @@ def solve_qp(hessian, rows: JointRows, solver: str = "clarabel", objective: bool
     import scipy.sparse as sp
 
     h = hessian if objective else sp.csc_matrix(hessian.shape)
-    return {"clarabel": _clarabel, "osqp": _osqp, "proxsuite": _proxsuite}[solver](h, rows)
+    try:
+        return {"clarabel": _clarabel, "osqp": _osqp, "proxsuite": _proxsuite}[solver](h, rows)
+    except ModuleNotFoundError as exc:
+        if exc.name not in SOLVERS:
+            raise
+        raise InputError(f"limits_solver: {solver} is not installed; pip install {solver} (or use clarabel, "
+                         "which minjerk installs)", keyword="limits_solver") from None
 
 
 def _clarabel(h, rows: JointRows) -> QPOutcome:

@@ -35,7 +35,7 @@ import numpy as np
 from minjerk_cli.core.dynamics import torque_rate, torques_and_rates
 from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.model.robot import RobotModel
-from minjerk_cli.splines.quintic import QuinticSpline
+from minjerk_cli.splines.quintic import QuinticSpline, exact_at_knots
 
 if TYPE_CHECKING:
     from minjerk_cli.model.result import Continuous
@@ -282,11 +282,8 @@ class TorqueChange:
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         out = self.spline(t, nu)
-        if nu == 0 and t.ndim == 1 and t.size:
-            at = np.searchsorted(self.breakpoints, t).clip(0, self.breakpoints.size - 1)
-            hit = self.breakpoints[at] == t
-            if hit.any():
-                out[hit] = self.knot_values[at[hit]]
+        if nu == 0:
+            exact_at_knots(out, t, self.breakpoints, self.knot_values)
         return out
 
 

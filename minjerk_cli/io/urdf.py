@@ -17,7 +17,7 @@ from minjerk_cli.messages import brief
 from minjerk_cli.model.limits import DescribedJoint
 from minjerk_cli.model.validate import number
 
-__all__ = ["URDF_KINDS", "read_urdf"]
+__all__ = ["URDF_KINDS", "check_limit", "read_urdf", "urdf_root"]
 
 URDF_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 
@@ -28,6 +28,36 @@ _XACRO_NS = "{http://www.ros.org/wiki/xacro}"
 # entity declarations only appear inside a DOCTYPE; refusing both keeps
 # entity-expansion bombs out whatever the XML parser would do with them
 _DTD = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+
+
+def urdf_root(path: str | Path, what: str = "a file") -> tuple[ET.Element, str]:
+    """The ``<robot>`` element of a URDF and its source name, refusing DTDs, xacro and malformed XML.
+
+    Raises
+    ------
+    InputError
+        One line naming the file and what is wrong with it.
+    """
+    path = Path(path)
+    source = str(path)
+    text = read_text(path, what)
+    if _DTD.search(text):
+        raise InputError(f"{source}: the URDF contains a DOCTYPE or ENTITY declaration; these are refused "
+                         "(entity expansion can exhaust memory) and a URDF never needs them; remove it")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError(f"{source}: invalid XML: {exc}") from None
+    if any(el.tag.startswith(_XACRO_NS) for el in root.iter() if isinstance(el.tag, str)):
+        raise InputError(f"{source}: is a xacro file, not a URDF; expand it first: xacro {path.name} > robot.urdf")
+    if root.tag != "robot":
+        raise InputError(f"{source}: expected a URDF with a <robot> root element, got <{root.tag}>")
+    return root, source
+
+
+def check_limit(node: ET.Element, name: str, kind: str, source: str) -> DescribedJoint:
+    """A joint's ``<limit>``, validated as the limits reader validates it."""
+    return _urdf_limit(node, name, kind, source)
 
 
 def _urdf_limit(node: ET.Element, name: str, kind: str, source: str) -> DescribedJoint:
@@ -110,20 +140,7 @@ def read_urdf(path: str | Path) -> dict[str, DescribedJoint]:
     >>> joints["wrist"].kind, joints["wrist"].position
     ('continuous', None)
     """
-    path = Path(path)
-    source = str(path)
-    text = read_text(path, "a file")
-    if _DTD.search(text):
-        raise InputError(f"{source}: the URDF contains a DOCTYPE or ENTITY declaration; these are refused "
-                         "(entity expansion can exhaust memory) and a URDF never needs them; remove it")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise InputError(f"{source}: invalid XML: {exc}") from None
-    if any(el.tag.startswith(_XACRO_NS) for el in root.iter() if isinstance(el.tag, str)):
-        raise InputError(f"{source}: is a xacro file, not a URDF; expand it first: xacro {path.name} > robot.urdf")
-    if root.tag != "robot":
-        raise InputError(f"{source}: expected a URDF with a <robot> root element, got <{root.tag}>")
+    root, source = urdf_root(path)
     out: dict[str, DescribedJoint] = {}
     for index, node in enumerate(root.findall("joint"), start=1):
         name = node.get("name")

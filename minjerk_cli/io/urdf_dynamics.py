@@ -19,8 +19,7 @@ from typing import Any
 import numpy as np
 
 from minjerk_cli.errors import InputError
-from minjerk_cli.io.files import read_text
-from minjerk_cli.io.urdf import _DTD, _XACRO_NS, URDF_KINDS, _urdf_limit
+from minjerk_cli.io.urdf import URDF_KINDS, check_limit, urdf_root
 from minjerk_cli.messages import brief, names_list
 from minjerk_cli.model.robot import JOINT_KINDS, Payload, RobotModel, check_inertia, spatial_inertia
 from minjerk_cli.model.validate import number, number_row
@@ -40,21 +39,7 @@ def _key(key: Any) -> str:
 
 
 def _root(path: str | Path) -> tuple[ET.Element, str]:
-    path = Path(path)
-    source = str(path)
-    text = read_text(path, "a URDF file")
-    if _DTD.search(text):
-        raise InputError(f"{source}: the URDF contains a DOCTYPE or ENTITY declaration; these are refused "
-                         "(entity expansion can exhaust memory) and a URDF never needs them; remove it")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise InputError(f"{source}: invalid XML: {exc}") from None
-    if any(el.tag.startswith(_XACRO_NS) for el in root.iter() if isinstance(el.tag, str)):
-        raise InputError(f"{source}: is a xacro file, not a URDF; expand it first: xacro {path.name} > robot.urdf")
-    if root.tag != "robot":
-        raise InputError(f"{source}: expected a URDF with a <robot> root element, got <{root.tag}>")
-    return root, source
+    return urdf_root(path, "a URDF file")
 
 
 def has_inertials(path: str | Path) -> bool:
@@ -156,7 +141,7 @@ def _joint(node: ET.Element, index: int, source: str) -> dict[str, Any]:
         links[end] = None if element is None else element.get("link")
         if not links[end]:
             raise InputError.at(source, f"joint {name}: {end}", "missing: give <" + end + " link=\"...\"/>")
-    _urdf_limit(node, name, kind, source)  # the limits reader's checks, so both readers accept the same file
+    check_limit(node, name, kind, source)  # the limits reader's checks, so both readers accept the same file
     limit = node.find("limit")
     effort = None if limit is None or limit.get("effort") is None else number(
         limit.get("effort"), source, f"joint {name}: limit.effort")

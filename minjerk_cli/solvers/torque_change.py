@@ -22,6 +22,7 @@ from minjerk_cli.io.units import si_scale
 from minjerk_cli.model.problem import Problem
 from minjerk_cli.model.result import Diagnostics, Result
 from minjerk_cli.solvers.base import Capabilities, SolverSpec
+from minjerk_cli.splines.quintic import exact_at_knots
 
 __all__ = ["METHOD", "SOLVER", "TorqueChangeForm", "solve"]
 
@@ -41,11 +42,8 @@ class TorqueChangeForm:
     def __call__(self, t: np.ndarray, nu: int = 0) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         out = self.spline(t, nu)
-        if nu == 0 and t.ndim == 1 and t.size:
-            at = np.searchsorted(self.breakpoints, t).clip(0, self.breakpoints.size - 1)
-            hit = self.breakpoints[at] == t
-            if hit.any():
-                out[hit] = self.values[at[hit]]
+        if nu == 0:
+            exact_at_knots(out, t, self.breakpoints, self.values)
         return out
 
 

@@ -26,7 +26,26 @@ import numpy as np
 from minjerk_cli.core.piecewise_eval import evaluate
 from minjerk_cli.splines.hermite import min_jerk_pieces, natural_states, piece_coefficients
 
-__all__ = ["QuinticSpline"]
+__all__ = ["QuinticSpline", "exact_at_knots"]
+
+
+def exact_at_knots(out: np.ndarray, t: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Positions ``out`` (len(t), K) with every sample at a knot time set to that knot's value, in place.
+
+    A spline meets its knots to rounding; a plan's samples at the knot times are the knot values bit for bit.
+
+    Examples
+    --------
+    >>> exact_at_knots(np.array([[0.1], [0.9]]), np.array([0.0, 0.5]), np.array([0.0, 1.0]), np.array([[0.0], [1.0]]))
+    array([[0. ],
+           [0.9]])
+    """
+    if t.ndim == 1 and t.size:
+        at = np.searchsorted(times, t).clip(0, times.size - 1)
+        hit = times[at] == t
+        if hit.any():
+            out[hit] = values[at[hit]]
+    return out
 
 
 class QuinticSpline:
@@ -96,11 +115,8 @@ class QuinticSpline:
         t = np.asarray(t, dtype=float)
         c, x = self.pieces
         out = evaluate(c, x, t, nu).reshape(t.shape + (c.shape[2],))
-        if nu == 0 and t.ndim == 1 and t.size:
-            at = np.searchsorted(self.breakpoints, t).clip(0, self.breakpoints.size - 1)
-            hit = self.breakpoints[at] == t
-            if hit.any():
-                out[hit] = self.values[at[hit]]
+        if nu == 0:
+            exact_at_knots(out, t, self.breakpoints, self.values)
         return out
 
     @property

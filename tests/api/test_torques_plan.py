@@ -140,3 +140,18 @@ def test_a_dynamics_section_without_a_urdf_with_inertias_is_refused(tmp_path):
     with pytest.raises(mj.InputError, match=r"k\.yaml: dynamics: describes the arm's dynamics, but no urdf: is "
                                             r"given; give a URDF with link inertias"):
         mj.load_knots(path)
+
+
+def test_retime_time_then_keeps_the_effort_limits():
+    base = mj.load_knots(TORQUE_SAMPLE, sample_period=0.001)
+    fast = {j: {"velocity": 1000.0, "acceleration": 1e4, "jerk": 1e6} for j in base.joints}
+    knots = mj.Knots(times=base.times, values=base.values, sample_period=base.sample_period, joints=base.joints,
+                     units=base.units, limits=fast, robot=base.robot)
+    kinematic = mj.retime(knots, "time")
+    traj = mj.plan(knots, retime="time")
+    assert traj.knots.duration > kinematic.duration  # the efforts, not the kinematic limits, set it
+    reference = Reference(base.robot, PUMA_URDF)
+    t = traj.times
+    q, qd, qdd = (traj(t, nu) * np.pi / 180 for nu in range(3))
+    ratio = np.max(np.abs(reference.rnea(q, qd, qdd)) / np.array(base.robot.efforts))
+    assert 0.99 <= ratio <= 1.0 + 1e-9
