@@ -35,7 +35,12 @@ MAX_FIT_PLANS = 60
 
 
 def duration_step(knots: Knots) -> float:
-    """The smallest change of T that keeps every knot (scaled with T) on the ``h`` grid [s]."""
+    """The smallest change of T that keeps every knot (scaled with T) on the ``h`` grid [s].
+
+    Knots already off the grid (the splines take them anywhere) need only the end on it: one sample.
+    """
+    if not knots.on_grid:
+        return knots.sample_period
     index = [int(i) for i in knots.knot_index]
     g = reduce(math.gcd, index[1:], index[-1])
     return (index[-1] // g) * knots.sample_period
@@ -123,7 +128,7 @@ class _Fitter:
             raise InputError(f"{self.knots.source}: fit_duration: no duration found after {MAX_FIT_PLANS} plans",
                              keyword="fit_duration")
         try:
-            table = self.knots.with_duration(self.duration(k))
+            table = self.knots.with_duration(self.duration(k), anywhere=not self.knots.on_grid)
         except InputError:  # too short for the grid (knots closer than 3 samples)
             self.cache[k] = (None, [Violation("-", "grid", math.nan, math.nan, self.duration(k), -1)])
             self.tried.append({"duration": self.duration(k), "violations": None})

@@ -296,6 +296,10 @@ def _retimed(knots: Knots, method: str, cfg: dict, retime: str | None, weight: f
         if shape is not None:
             raise InputError("retime_shape: only with retime='time'", keyword="retime_shape")
         return knots, None
+    if knots.states is not None:
+        raise InputError(f"{knots.source}: retime: choosing knot times is for knots without waypoint states (the "
+                         "states would not be met at new times); plan with waypoint_states='ignore' or without "
+                         "retime", keyword="retime")
     if shape is None:  # the shape-free search plans exact knots: with bands the min-jerk timing
         free = retime == "time" and _keeps(knots, method, cfg) and knots.tolerance is None
         shape = "free" if free else "min-jerk"
@@ -396,7 +400,16 @@ def _checked_table(knots: Knots, method: str, knot_tolerance: float | None, mode
         why = (f"{knots.source}: the interior points' velocities/accelerations are not used: the {method} method "
                f"cannot meet them ({', '.join(methods_with('waypoint_states'))} can)")
         knots = replace(knots, states=None, notes=knots.notes + (why,))
-    if knots.limits is not None and knots.limits.any() and not get_solver(method).capabilities.keeps_limits:
+    caps = get_solver(method).capabilities
+    if knots.tolerance is not None and not caps.tolerance_bands and knot_tolerance is None:
+        knots = replace(knots, notes=knots.notes + (f"{knots.source}: tolerance: the {method} method does not use "
+                                                    "tolerance bands; it meets the knots exactly",))
+    if knots.limits is not None and knots.limits.any() and caps.keeps_limits and knots.states is not None \
+            and mode == "auto":
+        knots = replace(knots, notes=knots.notes + (
+            "the limits are checked, not kept: keeping them with waypoint states is not supported (plan with "
+            "waypoint_states='ignore' to keep them)",))
+    if knots.limits is not None and knots.limits.any() and not caps.keeps_limits:
         if mode == "keep":
             require(method, "keeps_limits")
         elif mode == "auto":

@@ -53,7 +53,7 @@ def wants_kept(problem: Problem, config: dict) -> bool:
     if problem.knots.states is not None:
         if mode == "keep":
             raise InputError(f"{problem.knots.source}: states: keeping the limits with waypoint states is not "
-                             "supported; plan with limits='report-only' (--limits report-only)", keyword="limits")
+                             "supported; plan with limits='report-only', or waypoint_states='ignore'", keyword="limits")
         return False
     return True
 

@@ -271,6 +271,8 @@ def _fill_quintic(coef: np.ndarray, quintic: QuinticSpline, knots: np.ndarray, c
         # the quintic lies in the refined space: interpolating it at the Greville abscissae reproduces it
         n = coef.shape[0]
         greville = np.array([np.mean(knots[i + 1: i + DEGREE + 1]) for i in range(n)])
+        # a mean of equal end knots can round a hair past the end, which the design matrix refuses
+        greville = np.clip(greville, knots[DEGREE], knots[-DEGREE - 1])
         lu = splu(BSpline.design_matrix(greville, knots, DEGREE).tocsc())
         coef[:, columns] = lu.solve(np.ascontiguousarray(quintic.spline(greville)[:, columns]))
     return coef

@@ -518,7 +518,7 @@ def score_samples(
         span=problem.values.max(axis=0) - problem.values.min(axis=0),
         derivatives_from="continuous" if continuous is not None else "differences",
         violations=find_violations(times, samples, derivatives, problem.knots.limits, problem.column_names, peaks=peaks,
-                                   extrema=(pos_hi, pos_lo) if cert is None else (cert.position_max, cert.position_min),
+                                   extrema=(pos_hi, pos_lo) if cert is None else _between(cert, pos_hi, pos_lo),
                                    derive=partial(_derive, problem, samples, continuous)),
         make_certificate=None if continuous is None else partial(_known, cert) if cert else partial(certificate, continuous),
     )
@@ -533,6 +533,15 @@ def _controller_peak(scan, samples: np.ndarray, rest: bool, scale: float) -> np.
         # sqrt(fl(x * x)) == |x| for every double whose square is normal and finite
         return np.sqrt(max_d3sq) * scale
     return np.abs(_third_differences(samples, rest)).max(axis=0) * scale
+
+
+def _between(cert, pos_hi: np.ndarray, pos_lo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The position extremes for the limit check: the certificate's where it exceeds the samples' by more
+    than its own outward rounding (a knot exactly on a bound is on it, not beyond)."""
+    slack = 1e-9 * np.maximum(1.0, np.maximum(np.abs(pos_hi), np.abs(pos_lo)))
+    hi = np.where(cert.position_max > pos_hi + slack, cert.position_max, pos_hi)
+    lo = np.where(cert.position_min < pos_lo - slack, cert.position_min, pos_lo)
+    return hi, lo
 
 
 def _known(cert):

@@ -129,6 +129,24 @@ def grid_issue(times: np.ndarray, h: float, source: str, fieldname: str) -> Inpu
     return None
 
 
+#: Knots closer than this fraction of a sample (or of the duration, if shorter) give a spline whose
+#: derivatives between them exceed anything a robot or double precision can use.
+MIN_GAP_SAMPLES = 1e-3
+
+
+def _check_gaps(times: np.ndarray, h: float, source: str) -> None:
+    """Refuse knots so close that no usable trajectory passes through both."""
+    least = MIN_GAP_SAMPLES * min(h, float(times[-1]))
+    gaps = np.diff(times)
+    if (gaps < least).any():
+        j = int(np.argmax(gaps < least))
+        raise InputError.at(
+            source, f"times[{j + 1}]",
+            f"knots {j + 1} and {j + 2} (t = {times[j]:.15g} s and {times[j + 1]:.15g} s) are {gaps[j]:.3g} s apart; "
+            f"knots this close give no usable trajectory: merge them or move them at least {least:.3g} s apart",
+        )
+
+
 def _end_on_grid(times: np.ndarray, h: float, source: str) -> float:
     """The end time on the grid (the last sample), or an InputError saying what would be."""
     with np.errstate(over="ignore"):  # a denormal h: the count is inf, refused next
@@ -195,6 +213,7 @@ def finish_times(
                 f"knot {j + 1} at t = {times[j]:g} s",
             )
         end = _end_on_grid(times, h, source)
+        _check_gaps(times, h, source)
         if grid_issue(times, h, source, "times") is not None:
             anywhere = np.array(times, dtype=float)
             anywhere[0], anywhere[-1] = 0.0, end

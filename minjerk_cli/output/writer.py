@@ -43,10 +43,12 @@ def _ros_points(traj: Trajectory, points: str) -> tuple[np.ndarray, np.ndarray, 
         raise InputError(f"ros_points: expected one of {', '.join(ROS_POINTS)}, got {points!r}", keyword="ros_points")
     if points == "samples":
         return traj.written()
-    if traj.method not in traj.continuous_methods:
-        raise InputError(f"ros_points: 'knots' plays back the continuous form between the knots; the {traj.method} "
-                         f"method has none ({', '.join(traj.continuous_methods)} have)", keyword="ros_points")
-    times = traj.knots.times
+    rep = traj.result.continuous
+    if traj.method not in traj.continuous_methods or getattr(rep, "spline", None) is None:
+        raise InputError(f"ros_points: 'knots' plays back a piecewise quintic between its points; the {traj.method} "
+                         "method's plan is not one (the quintic and torque-change plans are)", keyword="ros_points")
+    # one point per piece boundary: the knots, and those a kept-limits plan adds between them
+    times = np.asarray(rep.breakpoints, dtype=float)
     return times, traj(times), {"velocity": traj(times, 1), "acceleration": traj(times, 2)}
 
 
@@ -87,9 +89,10 @@ def write(traj: Trajectory, outdir: str | Path, *, plots: bool = True, ros: bool
         Factor from the table's units to SI for units other than deg, rad, mm, m.
     ros_points : {"samples", "knots"}
         The points of ``trajectory.ros.yaml``: every sample of the CSV, or
-        one per knot with its exact position, velocity and acceleration (a
-        controller interpolating quintically between them plays back the
-        plan exactly; methods with a continuous form only).
+        one per piece boundary of a piecewise-quintic plan (the knots, and
+        the pieces a kept-limits plan adds) with its exact position,
+        velocity and acceleration: a controller interpolating quintically
+        between them plays back the plan exactly.
 
     Returns
     -------

@@ -81,6 +81,20 @@ def test_the_message_has_the_fields_and_nesting_of_trajectory_msgs_joint_traject
     np.testing.assert_allclose(back.values, np.deg2rad(mj.load_knots(PUMA).values), atol=1e-15)
 
 
+def test_a_kept_limits_plan_gives_a_point_at_every_piece_and_plays_back_exactly(tmp_path):
+    limited = ROOT / "sample_knots" / "pick_place_limits.yaml"
+    out = tmp_path / "kept"
+    r = invoke(["plan", limited, "--fit-duration", "--format", "ros", "--ros-points", "knots", "--no-plots", "-q",
+                "--out", out])
+    assert r.exit_code == 0, r.stderr
+    message = yaml.safe_load((out / "trajectory.ros.yaml").read_text())
+    traj = mj.plan(mj.load_knots(out / "knots_fitted.yaml"))
+    assert "kept for all t (quintic B-spline" in traj.diagnostics.details["limits"]
+    assert len(message["points"]) > traj.knots.n_knots  # the pieces the kept-limits spline adds
+    t = np.arange(0.0, traj.knots.duration, 1e-3)
+    assert np.max(np.abs(play_back(message, t) - np.deg2rad(traj(t)))) <= 1e-9
+
+
 def test_off_grid_knots_with_states_play_back_exactly_too():
     knots = mj.load_knots(ROOT / "sample_knots" / "moveit_parameterized_ros.yaml", sample_period=0.001)
     traj = mj.plan(knots)
@@ -95,8 +109,10 @@ def test_off_grid_knots_with_states_play_back_exactly_too():
 
 @pytest.mark.parametrize("args, pattern", [
     (["--solver", "exact", "--format", "ros", "--ros-points", "knots"],
-     r"ros_points: 'knots' plays back the continuous form between the knots; the exact method has none "
-     r"\(quintic, trig, torque-change have\) \(option --ros-points\)$"),
+     r"ros_points: 'knots' plays back a piecewise quintic between its points; the exact method's plan is not one "
+     r"\(the quintic and torque-change plans are\) \(option --ros-points\)$"),
+    (["--solver", "trig", "--format", "ros", "--ros-points", "knots"],
+     r"the trig method's plan is not one"),
     (["--ros-points", "knots"], r"--ros-points knots: the points of trajectory\.ros\.yaml; add --format ros$"),
     (["--format", "ros", "--ros-points", "every"], r"ros_points: expected one of samples, knots, got 'every'"),
 ])
