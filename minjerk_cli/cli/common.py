@@ -370,12 +370,18 @@ UrdfOption = Annotated[Optional[Path], typer.Option("--urdf", metavar="FILE", he
 JointLimitsOption = Annotated[Optional[Path], typer.Option("--joint-limits", metavar="FILE", help="Take joint limits (velocity, acceleration, jerk) from this MoveIt joint_limits.yaml; the knot file's own limits win.")]
 VelocityScaleOption = Annotated[float, typer.Option("--velocity-scale", metavar="S", help="Scale every velocity limit by S in (0, 1], as MoveIt's velocity scaling factor.")]
 AccelerationScaleOption = Annotated[float, typer.Option("--acceleration-scale", metavar="S", help="Scale every acceleration limit by S in (0, 1], as MoveIt's acceleration scaling factor.")]
+SnapTimesOption = Annotated[bool, typer.Option("--snap-times", help="Move every knot to its nearest sample first (the discrete methods need knots on the grid); the largest shift is reported.")]
 ToleranceOption = Annotated[Optional[float], typer.Option("--tolerance", metavar="X", help="Tolerance band +-X [units] on every interior knot, replacing the file's (for the tolerance and quintic solvers).")]
 
 
-def load_table(knots: Path, sample_period: float | None, duration: float | None, tolerance: float | None):
-    """The knot table with the command's overrides and optional band."""
+def load_table(knots: Path, sample_period: float | None, duration: float | None, tolerance: float | None,
+               snap_times: bool = False):
+    """The knot table with the command's overrides, optional band, and knots moved to their nearest samples."""
     table = lib.load_knots(knots, sample_period=sample_period, duration=duration)
+    if snap_times:
+        table, shifts = lib.snap_nearest(table)
+        j = int(abs(shifts).argmax())
+        note(f"--snap-times: knots moved to their nearest samples, at most {abs(shifts[j]) * 1e3:.4g} ms (knot {j + 1})")
     return table.with_tolerance(tolerance) if tolerance is not None else table
 
 

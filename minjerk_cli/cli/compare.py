@@ -15,6 +15,7 @@ from minjerk_cli.cli.common import (
     FormatOption,
     SamplePeriodOption,
     SetOption,
+    SnapTimesOption,
     ToleranceOption,
     check_format,
     emit_table,
@@ -45,6 +46,7 @@ def compare_command(
     sample_period: SamplePeriodOption = None,
     duration: DurationOption = None,
     tolerance: ToleranceOption = None,
+    snap_times: SnapTimesOption = False,
 ) -> None:
     """Compare a solver with the trig spline (and the quintic) per joint, as in the paper's Table 2."""
     check_format(fmt_name)
@@ -55,7 +57,7 @@ def compare_command(
     outdir = Path(out) if out is not None else None
     if outdir is not None:
         lib.check_target(outdir)
-    table = load_table(knots, sample_period, duration, tolerance)
+    table = load_table(knots, sample_period, duration, tolerance, snap_times)
     with network_progress(not quiet) as progress:
         result = lib.compare(table, config, solver, trig=trig, quintic=quintic, progress=progress)
     columns, rows, data = result.flat_columns(), result.flat_rows(), result.to_dict()

@@ -25,6 +25,7 @@ WHERE: dict[str, str] = {
     **dict.fromkeys(("SweepResult", "parse_range", "sweep"), "minjerk_cli.api.sweep"),
     **dict.fromkeys(("expand_inputs", "plan_file", "plan_many"), "minjerk_cli.batch"),
     "resample": "minjerk_cli.core.resample",
+    "snap_nearest": "minjerk_cli.core.snap",
     "load_config": "minjerk_cli.io.config",
     "load_knots": "minjerk_cli.io.knot_file",
     **dict.fromkeys(("read_trajectory_bytes", "read_trajectory_path"), "minjerk_cli.io.trajectory_csv"),

@@ -27,6 +27,7 @@ from minjerk_cli.cli.common import (
     JointLimitsOption,
     SamplePeriodOption,
     SetOption,
+    SnapTimesOption,
     ToleranceOption,
     UrdfOption,
     VelocityScaleOption,
@@ -49,7 +50,6 @@ from minjerk_cli.output.tables import printable
 
 TRAJECTORY_FORMATS = ("csv", "ros")
 
-SnapTimesOption = Annotated[bool, typer.Option("--snap-times", help="Move every knot to its nearest sample first (the discrete methods need knots on the grid); the largest shift is reported.")]
 WaypointStatesOption = Annotated[Optional[str], typer.Option("--waypoint-states", metavar="keep|ignore", help="A ROS JointTrajectory's interior velocities/accelerations: meet them (keep; the default when every point gives them) or not (ignore).")]
 RetimeShapeOption = Annotated[Optional[str], typer.Option("--retime-shape", metavar="free|min-jerk", help="With --retime time: free (the default where the limits are kept: the shortest times any trajectory within the limits allows) or min-jerk (the shortest for the min-jerk shape).")]
 JerkWeightOption = Annotated[Optional[float], typer.Option("--jerk-weight", metavar="RHO", help="With --solver torque-change: the weight rho of jerk against torque change (default 0.01; 0 only when asked: ill-posed, see docs/dynamics.md).")]

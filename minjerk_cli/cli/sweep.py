@@ -15,6 +15,7 @@ from minjerk_cli.cli.common import (
     FormatOption,
     SamplePeriodOption,
     SetOption,
+    SnapTimesOption,
     ToleranceOption,
     check_format,
     default_outdir,
@@ -44,13 +45,14 @@ def sweep_command(
     duration: DurationOption = None,
     tolerance: ToleranceOption = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table (the files are still written).")] = False,
+    snap_times: SnapTimesOption = False,
 ) -> None:
     """Plan once per value of a numeric config key; print cost and knot errors (the paper's Table 3)."""
     check_format(fmt_name)
     config = lib.load_config(config_file, sets or (), sets_name="--set")
     section, key, values = lib.parse_range(set_range, "--set-range")
     plan_options(solver, tolerance)
-    table = load_table(knots, sample_period, duration, tolerance)
+    table = load_table(knots, sample_period, duration, tolerance, snap_times)
     outdir = Path(out) if out is not None else default_outdir(knots) / "sweep"
     lib.check_target(outdir)
 

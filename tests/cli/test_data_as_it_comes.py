@@ -119,3 +119,17 @@ def test_controller_jerk_doc_compares_like_with_like(tmp_path):
     assert f"reports {own['peak']['jerk']:.2f} there" in doc  # Eq. 19's 21.65, named as what it is
     ratio = at_4ms["peak_jerk_controller"] / own["peak_jerk_controller"]
     assert f"{ratio:.1f} times the" in doc
+
+
+@pytest.mark.parametrize("command", [["compare", "--trig"], ["sweep", "--set-range", "soft.knot_weight=1,2",
+                                                              "--solver", "soft", "--no-plots"]])
+def test_compare_and_sweep_take_the_snap_times_their_refusal_names(command, tmp_path):
+    path = tmp_path / "off.yaml"
+    path.write_text("joints: [a]\nsample_period: 0.01\ntimes: [0, 0.505, 1.0]\nknots: [[0], [1], [0]]\n")
+    name, *rest = command
+    out = ["--out", tmp_path / "o"] if name == "sweep" else []
+    r = invoke([name, path, *rest, *out])
+    assert r.exit_code == 2 and "(option --snap-times)" in r.stderr
+    r = invoke([name, path, *rest, *out, "--snap-times"])
+    assert r.exit_code == 0, r.stderr
+    assert "minjerk: note: --snap-times: knots moved to their nearest samples, at most 5 ms (knot 2)" in r.stderr
