@@ -15,7 +15,6 @@ import json
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -282,16 +281,14 @@ def test_invalid_yaml_control_character(write_file, tmp_path):
 def test_problem_too_large_for_memory_is_refused_before_allocating(minjerk, write_file, tmp_path):
     write_file("huge.yaml", knot_text(sample_period="1.0e-9", timing="duration: 1000.0"))
     out = tmp_path / "out"
-    start = time.perf_counter()
     r = minjerk(["plan", "huge.yaml", "--solver", "exact", "--no-plots", "--out", out], cwd=tmp_path)
-    elapsed = time.perf_counter() - start
+    # a refusal after allocating 10^12 x 2 samples could not have happened (the time: bench/bench_refusals.py)
     assert_input_error(
         r,
         r"^minjerk: error: huge\.yaml: sample_period: h = 1e-09 s gives 1,000,000,000,001 samples x 2 joints, "
         r"about [\d.]+ GiB of working memory, but this process can use [\d.]+ GiB; use h >= [\d.e+-]+ s",
         out, status=3,
     )
-    assert elapsed < 30, f"refusing took {elapsed:.1f} s: something was computed first"
 
 
 def test_problem_too_large_uses_the_machines_memory(monkeypatch, tmp_path):

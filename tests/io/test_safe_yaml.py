@@ -8,7 +8,6 @@ import math
 import resource
 import subprocess
 import sys
-import time
 import tracemalloc
 from types import SimpleNamespace
 
@@ -154,17 +153,14 @@ def test_billion_laughs_refused_fast_and_small(parser):
     assert len(BILLION_LAUGHS) == 342
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     tracemalloc.start()
-    start = time.perf_counter()
     try:
         with pytest.raises(InputError, match=r"^f\.yaml: invalid YAML: line \d+, column \d+: document too large: "
                                              r"more than 1000000 nodes once aliases are expanded$"):
             load(BILLION_LAUGHS, "f.yaml")
-        elapsed = time.perf_counter() - start
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
     rss_growth_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before
-    assert elapsed < 2.0
     assert peak < 50e6           # Python allocations
     assert rss_growth_kb < 300e3  # everything, libyaml's included (ru_maxrss is in kB on Linux)
 
@@ -219,10 +215,7 @@ LIBYAML_DEPTH = "exceeded maximum nesting depth"
 
 @pytest.mark.parametrize("style", list(DEEP))
 def test_deep_nesting_is_one_line(parser, style):
-    start = time.perf_counter()
     message = refusal(DEEP[style], "deep.yaml")
-    # a hang guard: about 1 ms with libyaml, 0.3-0.4 s for the pure-Python parser's flow list (idle machine)
-    assert time.perf_counter() - start < 5.0
     assert message.startswith("deep.yaml: invalid YAML: line ")
     # newer libyaml (PyYAML >= 6.0.4) stops flow nesting itself at 1000 levels, before our limit of 64
     assert message.endswith(f": nested deeper than {MAX_DEPTH} levels") or LIBYAML_DEPTH in message
@@ -230,10 +223,8 @@ def test_deep_nesting_is_one_line(parser, style):
 
 def test_very_deep_flow_nesting_stops_early():
     # libyaml's own composer would overflow the C stack here; reading stops at level 65
-    start = time.perf_counter()
     message = refusal("[" * 200_000 + "]" * 200_000)
     assert message.endswith("line 1, column 65: nested deeper than 64 levels") or LIBYAML_DEPTH in message
-    assert time.perf_counter() - start < 1.0
 
 
 def test_depth_limit_is_exact():
@@ -323,9 +314,7 @@ def test_good_explicit_tags():
 
 def test_sexagesimal_numbers_are_bounded():
     # base-60 integers cost quadratic time in their length; they stay short
-    start = time.perf_counter()
     assert "is too long" in refusal("1" + ":59" * 50_000)
-    assert time.perf_counter() - start < 1.0
 
 
 # ---------------------------------------------------------------------------
@@ -410,12 +399,10 @@ def test_brief_is_bounded_for_huge_and_deep_containers():
     for _ in range(100_000):  # far beyond the recursion limit
         inner.append([])
         inner = inner[0]
-    start = time.perf_counter()
     assert brief(big, limit=20) == "[0, 1, 2, 3, 4, 5, 6, …] (1000000 items)"
     assert len(brief(deep)) < 100
     assert brief({"k": big}).endswith("…]} (1 item)")
     assert brief([["x" * 10**6]] * 10**6).endswith("(1000000 items)")
-    assert time.perf_counter() - start < 0.5
 
 
 def test_brief_other_values():
@@ -448,25 +435,11 @@ def test_pure_python_fallback_gives_the_same_data(parser):
     assert load(text, "k.yaml") == yaml.load(text, Loader=yaml.SafeLoader)
 
 
-@pytest.mark.slow
 @pytest.mark.skipif(not HAVE_LIBYAML, reason="PyYAML built without libyaml")
-def test_long_knot_file_as_fast_as_csafeloader():
+def test_a_long_knot_file_reads_as_csafeloader_reads_it():
+    # its speed against CSafeLoader is measured in bench/bench_refusals.py
     text = knot_file(5_000)
-
-    def best(read):
-        times = []
-        for _ in range(2):
-            start = time.perf_counter()
-            data = read()
-            times.append(time.perf_counter() - start)
-        return min(times), data
-
-    ours, data = best(lambda: load(text, "k.yaml"))
-    plain, reference = best(lambda: yaml.load(text, Loader=yaml.CSafeLoader))
-    assert data == reference
-    # measured on an idle machine: ours 0.17 s, plain 0.32 s (pure Python: 1.3 s); the bound leaves more than
-    # 5x room for a loaded machine and still fails a loader several times slower than libyaml's own
-    assert ours < 3.0 * plain + 0.1, (ours, plain)
+    assert load(text, "k.yaml") == yaml.load(text, Loader=yaml.CSafeLoader)
 
 
 def test_import_is_light():

@@ -46,9 +46,7 @@ def test_alias_bomb_is_refused_fast_in_little_memory(tmp_path, where):
             "--set": ["plan", PUMA, "--set", f"network.step={BOMB_FLOW}"]}[where]
     r, rss, wall = peak_rss_run([sys.executable, "-m", "minjerk_cli", *map(str, args), "--out", str(out)], tmp_path)
     assert_one_error(r, 2, r"document too large: more than 1000000 nodes once aliases are expanded")
-    # a hang guard for the whole process (0.4-0.8 s on an idle machine, mostly Python's start and imports);
-    # the refusal itself takes milliseconds: io/test_safe_yaml.py::test_billion_laughs_refused_fast_and_small
-    assert wall < 20.0, wall
+    # the memory bound shows the aliases were never expanded (the time: bench/bench_refusals.py)
     assert rss < 300, rss
     assert not out.exists()
 

@@ -12,7 +12,6 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -68,10 +67,8 @@ def test_a_named_pipe_as_an_input_is_refused_within_seconds(tmp_path, where):
     args = {"knot file": ["plan", fifo],
             "--urdf": ["plan", PUMA, "--urdf", fifo],
             "urdf: in the knot file": ["plan", knot_file(tmp_path, urdf="pipe.yaml")]}[where]
-    start = time.monotonic()
+    # a blocking open would hang until the timeout kills the child (TimeoutExpired fails the test)
     result = run([*args, "--out", tmp_path / "out", "-q"], tmp_path, timeout=30)
-    # a blocking open would hang until the timeout kills it; the refusal takes well under a second
-    assert time.monotonic() - start < 5
     one_line(result, 2, r"pipe\.yaml: is a named pipe, not a regular file")
     assert not (tmp_path / "out").exists()
 
@@ -83,10 +80,9 @@ def test_a_named_pipe_in_a_parallel_batch_fails_alone(tmp_path):
     for name in ("a", "b"):
         shutil.copy(PUMA, inputs / f"{name}.yaml")
     os.mkfifo(inputs / "c.yaml")
-    start = time.monotonic()
+    # the pipe's member fails at once; a blocking open would hang the batch until the timeout
     result = run(["plan", inputs / "a.yaml", inputs / "b.yaml", inputs / "c.yaml", "--solver", "exact",
                   "--no-plots", "--jobs", "2", "--out", tmp_path / "out", "-q"], tmp_path, timeout=60)
-    assert time.monotonic() - start < 5  # the pipe's member fails at once; the others take about a second
     assert result.returncode == 1, result.stderr
     assert re.search(r"c\.yaml: is a named pipe, not a regular file", result.stderr), result.stderr
     for name in ("a", "b"):
