@@ -17,7 +17,7 @@ from minjerk_cli.messages import brief
 from minjerk_cli.model.limits import DescribedJoint
 from minjerk_cli.model.validate import number
 
-__all__ = ["URDF_KINDS", "check_limit", "read_urdf", "urdf_root"]
+__all__ = ["URDF_KINDS", "check_limit", "joint_name_and_kind", "read_urdf", "urdf_root"]
 
 URDF_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 
@@ -53,6 +53,18 @@ def urdf_root(path: str | Path, what: str = "a file") -> tuple[ET.Element, str]:
     if root.tag != "robot":
         raise InputError(f"{source}: expected a URDF with a <robot> root element, got <{root.tag}>")
     return root, source
+
+
+def joint_name_and_kind(node: ET.Element, index: int, source: str) -> tuple[str, str]:
+    """A ``<joint>``'s name and type, refused in one line when either is missing or unknown."""
+    name = node.get("name")
+    if not name or not name.strip():
+        raise InputError.at(source, f"joint #{index}", "has no name attribute")
+    kind = node.get("type")
+    if kind not in URDF_KINDS:
+        raise InputError.at(source, f"joint {name}: type",
+                            f"got {brief(kind)}; a URDF joint type is one of {', '.join(URDF_KINDS)}")
+    return name, kind
 
 
 def check_limit(node: ET.Element, name: str, kind: str, source: str) -> DescribedJoint:
@@ -143,13 +155,7 @@ def read_urdf(path: str | Path) -> dict[str, DescribedJoint]:
     root, source = urdf_root(path)
     out: dict[str, DescribedJoint] = {}
     for index, node in enumerate(root.findall("joint"), start=1):
-        name = node.get("name")
-        if not name or not name.strip():
-            raise InputError.at(source, f"joint #{index}", "has no name attribute")
-        kind = node.get("type")
-        if kind not in URDF_KINDS:
-            raise InputError.at(source, f"joint {name}: type",
-                                f"got {brief(kind)}; a URDF joint type is one of {', '.join(URDF_KINDS)}")
+        name, kind = joint_name_and_kind(node, index, source)
         if name in out:
             raise InputError.at(source, f"joint {name}", "appears more than once (URDF joint names are unique)")
         out[name] = _urdf_limit(node, name, kind, source)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from minjerk_cli.errors import InputError
-from minjerk_cli.io.urdf import URDF_KINDS, check_limit, urdf_root
+from minjerk_cli.io.urdf import check_limit, joint_name_and_kind, urdf_root
 from minjerk_cli.messages import brief, names_list
 from minjerk_cli.model.robot import JOINT_KINDS, Payload, RobotModel, check_inertia, spatial_inertia
 from minjerk_cli.model.validate import number, number_row
@@ -125,13 +125,7 @@ def _moved(body: tuple[float, np.ndarray, np.ndarray], turn: np.ndarray, shift: 
 
 
 def _joint(node: ET.Element, index: int, source: str) -> dict[str, Any]:
-    name = node.get("name")
-    if not name or not name.strip():
-        raise InputError.at(source, f"joint #{index}", "has no name attribute")
-    kind = node.get("type")
-    if kind not in URDF_KINDS:
-        raise InputError.at(source, f"joint {name}: type",
-                            f"got {brief(kind)}; a URDF joint type is one of {', '.join(URDF_KINDS)}")
+    name, kind = joint_name_and_kind(node, index, source)
     if kind not in JOINT_KINDS + ("fixed",):
         raise InputError.at(source, f"joint {name}: type", f"{kind} joints are not supported: the dynamics model is "
                             "a fixed-base tree of revolute, continuous, prismatic and fixed joints")
