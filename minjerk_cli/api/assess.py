@@ -187,7 +187,7 @@ def _assess_uniform(values: np.ndarray, columns: tuple[str, ...], knots_path, so
             score = replace(score, knot_errors=errors, knot_error_rms=np.sqrt(np.mean(errors**2, axis=0)),
                             knot_error_max=np.max(np.abs(errors), axis=0))
     torques = _torques(table, problem.times, samples, lambda: metrics.differences(samples, h))
-    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path),
+    return Trajectory(knots=table, method="csv", result=result, known_score=score, config={}, knots_file=str(knots_path),
                       torques=torques)
 
 
@@ -240,7 +240,7 @@ def _assess_unequal(times: np.ndarray, values: np.ndarray, columns: tuple[str, .
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         score = score_nonuniform(problem, times, samples)
     torques = _torques(table, problem.times, samples, lambda: nonuniform_differences(problem.times, samples))
-    return Trajectory(knots=table, method="csv", result=result, score=score, config={}, knots_file=str(knots_path),
+    return Trajectory(knots=table, method="csv", result=result, known_score=score, config={}, knots_file=str(knots_path),
                       torques=torques)
 
 

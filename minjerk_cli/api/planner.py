@@ -29,7 +29,7 @@ from minjerk_cli.io import config as config_module
 from minjerk_cli.model.grid import GRID_RTOL, seconds
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.problem import Problem
-from minjerk_cli.model.score import Violation
+from minjerk_cli.model.score import Score, Violation
 from minjerk_cli.model.trajectory import FitInfo, SnapInfo, Trajectory
 from minjerk_cli.model.validate import number
 from minjerk_cli.resources import WORKING_ARRAYS, available_memory
@@ -41,10 +41,17 @@ __all__ = ["DEFAULT_METHOD", "plan"]
 DEFAULT_METHOD = "quintic"
 
 
+#: Working memory below which no problem is refused [bytes]: less than the interpreter and numpy
+#: already hold, so asking the system what is left (three files read) would cost more than the plan.
+_ALWAYS_ROOM = 4 << 20
+
+
 def _check_memory(knots: Knots, columns: int) -> None:
     """Refuse a problem this process cannot hold, before allocating it."""
     n_samples = int(knots.nearest_index[-1]) + 1
     need = n_samples * columns * 8 * WORKING_ARRAYS
+    if need <= _ALWAYS_ROOM:
+        return
     have = available_memory()
     if need > 0.8 * have:
         h_ok = knots.sample_period * need / (0.8 * have)
@@ -101,13 +108,6 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
     if not np.isfinite(result.samples).all():
         raise NumericalError(f"{knots.source}: the {method} method produced non-finite samples "
                              "(values too large for double precision?)")
-    with np.errstate(over="ignore", invalid="ignore"):
-        # no derivative arrays are made here: a continuous form's peaks come from its pieces, and the
-        # differences of a discrete result the score computes tile by tile itself, bit for bit as the
-        # trajectory's derivatives will be when first asked for
-        score = metrics.score(result)
-    if not knots.on_grid:
-        score = _knot_errors_at_times(score, result)
     torques = None
     if knots.robot is not None:
         if values is not None:
@@ -115,10 +115,22 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
                              keyword="values")
         torques = torque_score(knots, problem.times, result.samples,
                                None if result.continuous is not None else _differences(result), result.continuous)
-    return Trajectory(knots=knots, method=method, result=result, score=score, known_derivatives=None,
+    return Trajectory(knots=knots, method=method, result=result, make_score=lambda: _score(result), known_derivatives=None,
                       config=config, knots_file=knots_file, batch=None if values is None else values.shape[0],
                       make_derivatives=lambda: _differences(result), continuous_methods=tuple(methods_with("continuous")),
                       torques=torques)
+
+
+def _score(result) -> Score:
+    """The plan's score, made when first read: a caller that wants only the samples does not pay for it."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        # no derivative arrays are made here: a continuous form's peaks come from its pieces, and the
+        # differences of a discrete result the score computes tile by tile itself, bit for bit as the
+        # trajectory's derivatives will be when first asked for
+        score = metrics.score(result)
+    if not result.problem.knots.on_grid:
+        score = _knot_errors_at_times(score, result)
+    return score
 
 
 def _refuse_off_grid(knots: Knots, method: str) -> None:

@@ -118,12 +118,12 @@ def _gathered(d: np.ndarray, x: np.ndarray, t: np.ndarray, out: np.ndarray, rows
     for r0 in range(0, n, rows):
         r1 = min(n, r0 + rows)
         tt = t[r0:r1]
-        piece = np.searchsorted(inner, tt, side="right")
+        piece = inner.searchsorted(tt, side="right")
         tau = np.repeat(tt - x[piece], k)
         part = flat[r0 * k:r1 * k]
         buf = gathered[:r1 - r0]
-        np.take(table[0], piece, axis=0, out=part.reshape(-1, k))
+        table[0].take(piece, axis=0, out=part.reshape(-1, k))
         for row in table[1:]:
             part *= tau
-            np.take(row, piece, axis=0, out=buf)
+            row.take(piece, axis=0, out=buf)
             part += buf.reshape(-1)

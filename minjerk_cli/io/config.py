@@ -164,9 +164,20 @@ SCHEMA: dict[str, dict[str, Param]] = {
 }
 
 
+def _fresh(value: Any) -> Any:
+    """A copy of a config value that shares nothing mutable (a plan may edit its config; the defaults stay)."""
+    if isinstance(value, (bool, int, float, str, type(None))):
+        return value
+    if isinstance(value, dict):
+        return {k: _fresh(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_fresh(v) for v in value]
+    return copy.deepcopy(value)
+
+
 def defaults() -> dict:
     """A fresh copy of every default, ``{section: {key: value}}``."""
-    return {section: {k: copy.deepcopy(p.default) for k, p in keys.items()} for section, keys in SCHEMA.items()}
+    return {section: {k: _fresh(p.default) for k, p in keys.items()} for section, keys in SCHEMA.items()}
 
 
 def _coerce(section: str, key: str, value: Any, source: str) -> Any:
@@ -239,7 +250,7 @@ def _check_key(section: str, key: str | None, source: str) -> None:
 
 def merge(config: dict, overrides: dict, source: str) -> dict:
     """Validate ``overrides`` ({section: {key: value}}) and apply them to a copy of ``config``."""
-    out = copy.deepcopy(config)
+    out = _fresh(config)
     if overrides is None:
         return out
     if not isinstance(overrides, dict):
@@ -351,6 +362,8 @@ def from_options(config: dict | str | Path | None, options: dict[str, Any], sour
         base = merge(defaults(), config, "config")
     else:
         raise InputError(f"config: expected a mapping of sections, a YAML path or None, got {type(config).__name__}")
+    if not options:
+        return base  # already a fresh, validated copy
     names = option_names()
     overrides: dict[str, dict[str, Any]] = {}
     for name, value in options.items():

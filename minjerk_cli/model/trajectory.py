@@ -123,7 +123,8 @@ class Trajectory:
     result : Result
         The solver's output (samples on the h grid, continuous form, traces).
     score : Score
-        Per-joint figures (cost, controller cost, knot errors, peaks, violations).
+        Per-joint figures (cost, controller cost, knot errors, peaks, violations),
+        computed on first use when the trajectory was built with ``make_score``.
     derivatives : dict of str -> ndarray (N+1, K)
         Velocity, acceleration and jerk at the samples [units/s^k]: from
         the continuous form where there is one, else the differences of
@@ -153,12 +154,15 @@ class Trajectory:
     continuous_methods : tuple of str
         The methods that have a continuous form, named when ``traj(t)`` is
         asked of one that has none.
+    known_score : Score or None
+        The score when it was made with the trajectory (or after the first use of ``score``).
+    make_score : callable or None
+        Makes the score on first use (a plan's peaks and costs are paid for only when read).
     """
 
     knots: Knots
     method: str
     result: Result
-    score: Score
     config: dict
     output: Any = None
     output_violations: list = field(default_factory=list)
@@ -172,8 +176,20 @@ class Trajectory:
     known_derivatives: dict[str, np.ndarray] | None = field(default=None, repr=False)
     make_derivatives: Callable[[], dict[str, np.ndarray]] | None = field(default=None, repr=False)
     continuous_methods: tuple[str, ...] = ()
+    #: The score when known at construction; else made by :attr:`score` on first use.
+    known_score: Score | None = field(default=None, repr=False)
+    make_score: Callable[[], Score] | None = field(default=None, repr=False)
 
     # -- the data ---------------------------------------------------------
+    @property
+    def score(self) -> Score:
+        """Per-joint figures: cost, controller cost, knot errors, peaks, violations (made on first use)."""
+        if self.known_score is None:
+            if self.make_score is None:
+                raise InputError("score: this trajectory was built without a score; plan it with mj.plan")
+            self.known_score = self.make_score()
+        return self.known_score
+
     @property
     def derivatives(self) -> dict[str, np.ndarray]:
         """Velocity, acceleration and jerk at the samples, shape (N+1, K) each [units/s^k]."""
@@ -354,7 +370,7 @@ class Trajectory:
                         continuous=continuous,
                         knot_targets=None if self.result.knot_targets is None else self.result.knot_targets[:, cols])
         known = self.known_derivatives
-        return Trajectory(knots=problem.knots, method=self.method, result=result, score=self.score.take(cols),
+        return Trajectory(knots=problem.knots, method=self.method, result=result, make_score=lambda: self.score.take(cols),
                           config=self.config, knots_file=self.knots_file,
                           known_derivatives=None if known is None else {k: v[:, cols] for k, v in known.items()},
                           make_derivatives=lambda: {k: v[:, cols] for k, v in self.derivatives.items()},

@@ -31,6 +31,12 @@ REGISTRY: dict[str, str] = {
 }
 
 
+#: The methods imported so far, by name (a plan asks for its method several times).
+_LOADED: dict[str, SolverSpec] = {}
+#: The methods declaring each capability asked about so far (the registry does not change at run time).
+_HAVING: dict[str, tuple[str, ...]] = {}
+
+
 def get_solver(name: str) -> SolverSpec:
     """The method registered under ``name``.
 
@@ -44,12 +50,16 @@ def get_solver(name: str) -> SolverSpec:
     >>> get_solver("quintic").capabilities.continuous
     True
     """
+    spec = _LOADED.get(name) if isinstance(name, str) else None
+    if spec is not None:
+        return spec
     try:
         module = REGISTRY[name]
     except (KeyError, TypeError):
         raise InputError(f"method: unknown method {name!r}; available: {', '.join(REGISTRY)}",
                          keyword="method") from None
-    return import_module(module).SOLVER
+    spec = _LOADED[name] = import_module(module).SOLVER
+    return spec
 
 
 def methods_with(capability: str) -> list[str]:
@@ -60,7 +70,10 @@ def methods_with(capability: str) -> list[str]:
     >>> methods_with("continuous")
     ['quintic', 'trig', 'torque-change']
     """
-    return [name for name in REGISTRY if getattr(get_solver(name).capabilities, capability)]
+    known = _HAVING.get(capability)
+    if known is None:
+        known = _HAVING[capability] = tuple(name for name in REGISTRY if getattr(get_solver(name).capabilities, capability))
+    return list(known)
 
 
 #: What a method lacking a capability cannot do, for the one message every caller raises.

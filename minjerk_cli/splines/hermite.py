@@ -62,11 +62,14 @@ def jerk_gram() -> np.ndarray:
     return np.round(gram)  # integers (the entries of the jerk Gram of the quintic Hermite basis)
 
 
+#: The power of a piece's duration d in each entry of its form, plus 5: entry (m, n) scales as d^(e_m + e_n - 5).
+_FORM_POWER = np.add.outer([0, 1, 2, 0, 1, 2], [0, 1, 2, 0, 1, 2])
+
+
 def _piece_forms(durations: np.ndarray) -> np.ndarray:
     """Each piece's jerk integral as a quadratic form in its end states (p, v, a, p, v, a), (P, 6, 6)."""
-    scale = np.stack([np.ones_like(durations), durations, durations**2] * 2, axis=1)  # (P, 6)
-    gram = jerk_gram()
-    return gram[None] * scale[:, :, None] * scale[:, None, :] / durations[:, None, None] ** 5
+    inverse = durations[:, None] ** np.arange(-5.0, 0.0)  # d^-5 .. d^-1
+    return jerk_gram()[None] * inverse[:, _FORM_POWER]
 
 
 def min_jerk_pieces(times: np.ndarray, values: np.ndarray, velocity: np.ndarray,
@@ -159,38 +162,47 @@ def natural_states(times: np.ndarray, values: np.ndarray, start: tuple[np.ndarra
     inner = n_knots - 2
     if inner <= 0:
         return states
-    forms = _piece_forms(np.diff(times))  # (P, 6, 6) over (p0, v0, a0, p1, v1, a1)
+    forms = _piece_forms(times[1:] - times[:-1])  # (P, 6, 6) over (p0, v0, a0, p1, v1, a1)
     diag = forms[:-1, 4:, 4:] + forms[1:, 1:3, 1:3]  # (L-2, 2, 2): knot i's own block
-    upper = forms[1:-1, 1:3, 4:]  # (L-3, 2, 2): knot i with knot i+1
-    # right-hand side: minus the coupling of the unknowns to the known positions and end states
-    rhs = -(np.einsum("iab,ibk->iak", forms[:-1, 4:][:, :, [0, 3]], np.stack([values[:-2], values[1:-1]], axis=1))
-            + np.einsum("iab,ibk->iak", forms[1:, 1:3][:, :, [0, 3]], np.stack([values[1:-1], values[2:]], axis=1)))
+    # the right-hand side: minus each piece's coupling of its end states (v0, a0, v1, a1) to its end
+    # positions, the right end's rows of piece i-1 and the left end's of piece i meeting at knot i
+    coupling = forms[:, _STATE_ROWS, _POSITION_COLUMNS] @ np.stack([values[:-1], values[1:]], axis=1)  # (P, 4, K)
+    rhs = -(coupling[:-1, 2:] + coupling[1:, :2])
     rhs[0] -= forms[0, 4:, 1:3] @ states[0, 1:]
     rhs[-1] -= forms[-1, 1:3, 4:] @ states[-1, 1:]
-    s_v, s_a = 1.0 / np.sqrt(diag[:, 0, 0]), 1.0 / np.sqrt(diag[:, 1, 1])
+    # symmetrically scaled to a unit diagonal, the system and its refinement step in the scaled unknowns
+    scale = 1.0 / np.sqrt(np.diagonal(diag, axis1=1, axis2=2))  # (L-2, 2): (v, a) of each knot
+    own = diag * scale[:, :, None] * scale[:, None, :]
+    upper = forms[1:-1, 1:3, 4:] * scale[:-1, :, None] * scale[1:, None, :]  # (L-3, 2, 2): knot i with i+1
     size = 2 * inner
     ab = np.zeros((4, size), order="F")  # LAPACK upper band storage, kd = 3: ab[3 + i - j, j] = A[i, j]
     ab[3] = 1.0
-    ab[2, 1::2] = diag[:, 0, 1] * s_v * s_a
-    ab[1, 2::2] = upper[:, 0, 0] * s_v[:-1] * s_v[1:]  # (v_i, v_{i+1})
-    ab[2, 2::2] = upper[:, 1, 0] * s_a[:-1] * s_v[1:]  # (a_i, v_{i+1})
-    ab[0, 3::2] = upper[:, 0, 1] * s_v[:-1] * s_a[1:]  # (v_i, a_{i+1})
-    ab[1, 3::2] = upper[:, 1, 1] * s_a[:-1] * s_a[1:]  # (a_i, a_{i+1})
-    scale = np.stack([s_v, s_a], axis=1)[:, :, None]  # (L-2, 2, 1)
-    factor = ab.copy(order="F")
-    x, info = spd_banded_solve(factor, np.asfortranarray((rhs * scale).reshape(size, n_cols)))
+    ab[2, 1::2] = own[:, 0, 1]
+    ab[1, 2::2] = upper[:, 0, 0]  # (v_i, v_{i+1})
+    ab[2, 2::2] = upper[:, 1, 0]  # (a_i, v_{i+1})
+    ab[0, 3::2] = upper[:, 0, 1]  # (v_i, a_{i+1})
+    ab[1, 3::2] = upper[:, 1, 1]  # (a_i, a_{i+1})
+    rhs *= scale[:, :, None]
+    x, info = spd_banded_solve(ab, np.array(rhs.reshape(size, n_cols), order="F"))  # a copy: rhs is used again
     if info != 0:
         raise NumericalError(f"the quintic's knot states: the banded system is not positive definite "
                              f"(LAPACK info {info}; knot times too unevenly spaced?)")
-    u = x.reshape(inner, 2, n_cols) * scale
+    y = x.reshape(inner, 2, n_cols)
     # one step of iterative refinement: the residual is the jump of jerk and snap at the knots, which
     # the plain solve leaves at about 1e-10 of their size where the spacing varies
-    residual = rhs - np.einsum("iab,ibk->iak", diag, u)
-    residual[:-1] -= np.einsum("iab,ibk->iak", upper, u[1:])
-    residual[1:] -= np.einsum("iba,ibk->iak", upper, u[:-1])
-    correction, _ = _band_solve_factored(factor, np.asfortranarray((residual * scale).reshape(size, n_cols)))
-    states[1:-1, 1:] = u + correction.reshape(inner, 2, n_cols) * scale
+    residual = rhs - own @ y
+    residual[:-1] -= upper @ y[1:]
+    residual[1:] -= upper.transpose(0, 2, 1) @ y[:-1]
+    correction, _ = _band_solve_factored(ab, np.asfortranarray(residual.reshape(size, n_cols)))
+    y += correction.reshape(inner, 2, n_cols)
+    y *= scale[:, :, None]
+    states[1:-1, 1:] = y
     return states
+
+
+#: A piece's rows of its end velocities and accelerations (v0, a0, v1, a1), against its end positions.
+_STATE_ROWS = np.array([1, 2, 4, 5])[:, None]
+_POSITION_COLUMNS = np.array([0, 3])[None, :]
 
 
 def _band_solve_factored(factor: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, int]:
@@ -208,9 +220,20 @@ def piece_coefficients(times: np.ndarray, states: np.ndarray) -> np.ndarray:
     states : ndarray, shape (L, 3, K)
         Position, velocity and acceleration at every knot.
     """
-    d = np.diff(times)[:, None]
-    scaled = np.concatenate([states[:-1], states[1:]], axis=1)  # (P, 6, K)
-    scaled = scaled * np.stack([np.ones_like(d), d, d**2] * 2, axis=1)
-    local = np.einsum("mr,pmk->rpk", hermite_basis(), scaled)  # coefficient of s^r
-    local = local / d[None] ** np.arange(6)[:, None, None]  # of tau^r, tau = t - t_i
-    return local[::-1].copy()
+    d = times[1:] - times[:-1]
+    ends = np.concatenate([states[:-1], states[1:]], axis=1)  # (P, 6, K)
+    ends *= (d[:, None] ** _HERMITE_POWER)[:, :, None]  # the states in units of the unit interval
+    # coefficient of tau^(5 - r), tau = t - t_i, highest power first: the basis reversed, then 1/d^(5 - r)
+    local = _reversed_basis() @ ends
+    local *= (d[:, None] ** -np.arange(5.0, -1.0, -1.0))[:, :, None]
+    return np.ascontiguousarray(local.transpose(1, 0, 2))
+
+
+#: The power of the piece's duration each Hermite state (p0, v0, a0, p1, v1, a1) carries on the unit interval.
+_HERMITE_POWER = np.array([0.0, 1.0, 2.0, 0.0, 1.0, 2.0])
+
+
+@cache
+def _reversed_basis() -> np.ndarray:
+    """``hermite_basis().T`` with its rows reversed: row r gives the coefficient of s^(5 - r)."""
+    return np.ascontiguousarray(hermite_basis().T[::-1])

@@ -41,7 +41,7 @@ def exact_at_knots(out: np.ndarray, t: np.ndarray, times: np.ndarray, values: np
            [0.9]])
     """
     if t.ndim == 1 and t.size:
-        at = np.searchsorted(times, t).clip(0, times.size - 1)
+        at = np.minimum(times.searchsorted(t), times.size - 1)
         hit = times[at] == t
         if hit.any():
             out[hit] = values[at[hit]]
