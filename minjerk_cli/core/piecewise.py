@@ -192,6 +192,22 @@ def _band_matrix(start: np.ndarray, end: np.ndarray, knots: np.ndarray, size: in
     return ab
 
 
+def _equal_band_matrix(m: int, pieces: int) -> np.ndarray:
+    """:func:`_band_matrix` of ``pieces`` equal intervals of ``m`` samples (``pieces >= 3``), from one template.
+
+    A piece's eight columns hold the right half of the knot block before it and the left half of
+    the one after it, so every interior piece's columns are the same: those of the middle piece of
+    a three-interval system, written with one broadcast copy.
+    """
+    small = _band_matrix(*_system_blocks(np.full(3, m)), 24).T  # (24, rows): piece p is rows 8p .. 8p+7
+    columns = np.empty((8 * pieces, 2 * KL + KU + 1))
+    by_piece = columns.reshape(pieces, 8, -1)
+    by_piece[0] = small[:8]
+    by_piece[1:-1] = small[8:16]
+    by_piece[-1] = small[16:]
+    return columns.T  # Fortran order, as dgbtrf takes it without a copy
+
+
 class PiecewiseFactor:
     """LU factors of the piecewise system for one grid, reusable for any values.
 
@@ -207,8 +223,36 @@ class PiecewiseFactor:
         self.knot_index = problem.knot_index
         self.m = problem.interval_samples.astype(np.int64)
         size = 8 * self.m.size
-        start, end, knots = _system_blocks(self.m)
-        # the pieces' natural scales differ by powers of the interval ratio
+        # With equal intervals every knot block is the same and of one scale, so the system is
+        # built from one template and not equilibrated (the scales Ruiz removes are powers of the
+        # interval-length ratios).  Else the pieces' natural scales differ by those powers.
+        equal = bool((self.m == self.m[0]).all())
+        # A small system is solved dense (numpy.linalg.solve: dgesv, whose dtrsm covers all
+        # right-hand sides at once, where banded dgbtrs goes column by column).  Partial
+        # pivoting picks the same rows either way: outside the band there are only zeros.
+        # numpy's LAPACK, not scipy's: scipy's dgetrs handed even a 56 x 6 solve to a second
+        # OpenBLAS thread and then often waited ~8 ms for it on a busy machine.
+        self.dense = size <= DENSE_MAX
+        self.row_scale = self.col_scale = None
+        if equal and not self.dense:
+            ab = _equal_band_matrix(int(self.m[0]), self.m.size)
+        else:
+            start, end, knots = _system_blocks(self.m)
+            if not equal:
+                start, end, knots = self._equilibrated(start, end, knots, size)
+            if self.dense:
+                self._matrix = _dense_matrix(start, end, knots, size)
+                return
+            ab = _band_matrix(start, end, knots, size)
+        self._lu, self._piv, info = lapack().dgbtrf(ab, KL, KU, overwrite_ab=1)
+        if info != 0:
+            raise NumericalError(
+                f"the piecewise minimum-jerk system is singular (LAPACK dgbtrf info={info}); "
+                "this should not happen for a valid knot table"
+            )
+
+    def _equilibrated(self, start: np.ndarray, end: np.ndarray, knots: np.ndarray, size: int) -> tuple:
+        """The blocks Ruiz-scaled, the scales kept for the right-hand sides and the solution."""
         self.row_scale, self.col_scale = ruiz_scale_blocks(start, end, knots, size)
         rs, cs = self.row_scale, self.col_scale
         start = start * rs[:4, None] * cs[None, :8]
@@ -216,22 +260,7 @@ class PiecewiseFactor:
         if knots.shape[2]:
             knots = knots * block_rows(rs)[:, None, :]
             knots *= block_columns(cs)[None, :, :]
-        # A small system is solved dense (numpy.linalg.solve: dgesv, whose dtrsm covers all
-        # right-hand sides at once, where banded dgbtrs goes column by column).  Partial
-        # pivoting picks the same rows either way: outside the band there are only zeros.
-        # numpy's LAPACK, not scipy's: scipy's dgetrs handed even a 56 x 6 solve to a second
-        # OpenBLAS thread and then often waited ~8 ms for it on a busy machine.
-        self.dense = size <= DENSE_MAX
-        if self.dense:
-            self._matrix = _dense_matrix(start, end, knots, size)
-        else:
-            ab = _band_matrix(start, end, knots, size)
-            self._lu, self._piv, info = lapack().dgbtrf(ab, KL, KU, overwrite_ab=1)
-            if info != 0:
-                raise NumericalError(
-                    f"the piecewise minimum-jerk system is singular (LAPACK dgbtrf info={info}); "
-                    "this should not happen for a valid knot table"
-                )
+        return start, end, knots
 
     # -- right-hand sides and solve ------------------------------------------
     def rhs(self, fixed: np.ndarray) -> np.ndarray:
@@ -285,7 +314,8 @@ class PiecewiseFactor:
             # one right-hand side would take dtrsv, whose rounding differs from the dtrsm a
             # batch takes: solve two, so a column comes out the same in any batch
             rhs = np.repeat(rhs, 2, axis=1)
-        rhs *= self.row_scale[:, None]
+        if self.row_scale is not None:
+            rhs *= self.row_scale[:, None]
         if self.dense:
             try:
                 x = np.linalg.solve(self._matrix, rhs)
@@ -297,7 +327,8 @@ class PiecewiseFactor:
             if info != 0:
                 raise NumericalError(f"the piecewise back-substitution failed (LAPACK dgbtrs info={info})")
         x = x[:, :columns]
-        x *= self.col_scale[:, None]
+        if self.col_scale is not None:
+            x *= self.col_scale[:, None]
         return x.reshape(self.m.size, 8, columns)
 
     # -- evaluation ----------------------------------------------------------

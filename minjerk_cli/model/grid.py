@@ -91,7 +91,8 @@ def grid_indices(times: np.ndarray, h: float, source: str, fieldname: str) -> np
     return index.astype(np.int64)
 
 
-def check_spacing(index: np.ndarray, times: np.ndarray, h: float, source: str, fieldname: str) -> None:
+def check_spacing(index: np.ndarray, times: np.ndarray | None, h: float, source: str, fieldname: str) -> None:
+    """Refuse knots too few samples apart; ``times`` (default ``index h``) only name them in the message."""
     gaps = np.diff(index)
     if index.size == 2 and gaps[0] < MIN_TWO_KNOT_SAMPLES:
         raise InputError.at(
@@ -103,9 +104,10 @@ def check_spacing(index: np.ndarray, times: np.ndarray, h: float, source: str, f
     close = np.flatnonzero(gaps < MIN_KNOT_SPACING)
     if close.size:
         j = int(close[0])
+        pair = grid_times(index[j:j + 2], h) if times is None else times[j:j + 2]
         raise InputError.at(
             source, fieldname,
-            f"knots {j + 1} and {j + 2} (t = {times[j]:g} s and {times[j + 1]:g} s) are "
+            f"knots {j + 1} and {j + 2} (t = {pair[0]:g} s and {pair[1]:g} s) are "
             f"{int(gaps[j])} sample(s) apart at h = {h:g} s; knots must be at least "
             f"{MIN_KNOT_SPACING} samples ({MIN_KNOT_SPACING * h:g} s) apart",
         )
@@ -123,7 +125,7 @@ def grid_issue(times: np.ndarray, h: float, source: str, fieldname: str) -> Inpu
     """
     try:
         index = grid_indices(times, h, source, fieldname)
-        check_spacing(index, grid_times(index, h), h, source, fieldname)
+        check_spacing(index, None, h, source, fieldname)
     except InputError as exc:
         return exc
     return None
