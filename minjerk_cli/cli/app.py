@@ -30,8 +30,8 @@ app = typer.Typer(
     add_completion=True,
     context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
-    # plain click help: typer's rich help formatter imports rich, markdown-it and pygments
-    # (~100 ms), which would put `minjerk --help` over its 0.3 s budget
+    # plain click help: typer's rich help formatter imports rich, markdown-it and pygments,
+    # which would cost `minjerk --help` more than everything else it does
     rich_markup_mode=None,
 )
 

@@ -82,7 +82,7 @@ def _mul(matrix: np.ndarray, flat: np.ndarray) -> np.ndarray:
     """``matrix @ flat`` for a real 6x6 matrix; a complex ``flat`` as its interleaved real view.
 
     A real matrix acts on real and imaginary parts alike, and a threaded BLAS
-    can take 40 times longer over a small complex product than over the
+    can take many times longer over a small complex product than over the
     real one of twice the width.
     """
     if np.iscomplexobj(flat):

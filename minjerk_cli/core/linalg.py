@@ -191,8 +191,8 @@ def lapack():
     """scipy's LAPACK wrappers (``dgbtrf``, ``dgbtrs``, ``dpbtrf``, ``dpbtrs``: the banded paths).
 
     Loaded straight from their extension module when possible: ``import
-    scipy.linalg`` takes about 0.2 s (its array-API layer star-imports numpy,
-    which drags in numpy.f2py), an eighth of a whole ``minjerk plan`` of
+    scipy.linalg`` is slow (its array-API layer star-imports numpy, which
+    drags in numpy.f2py), a sizeable part of a whole ``minjerk plan`` of
     10^6 samples, while the module with the wrappers needs only numpy.
     Anything unexpected falls back to the ordinary import.
 

@@ -50,9 +50,9 @@ KL = KU = 11
 #: value means the solve lost accuracy.
 CONSTRAINT_RTOL = 1e-9
 #: Samples per evaluation block on long intervals: bounds the basis (8 floats a sample)
-#: and keeps each matrix product below OpenBLAS's threading threshold.  Split over two
-#: threads, the products of a 10^7-sample interval spent ten times longer faulting in
-#: fresh output pages than computing (65536: 3.5 s, 16384: 0.3 s).
+#: and keeps each matrix product below OpenBLAS's threading threshold: split over
+#: threads, the products of a long interval spend far longer faulting in fresh output
+#: pages than computing.
 EVAL_CHUNK = 1 << 14
 #: Largest system (8 (L - 1) unknowns) factored dense instead of banded.
 DENSE_MAX = 256
@@ -230,8 +230,8 @@ class PiecewiseFactor:
         # A small system is solved dense (numpy.linalg.solve: dgesv, whose dtrsm covers all
         # right-hand sides at once, where banded dgbtrs goes column by column).  Partial
         # pivoting picks the same rows either way: outside the band there are only zeros.
-        # numpy's LAPACK, not scipy's: scipy's dgetrs handed even a 56 x 6 solve to a second
-        # OpenBLAS thread and then often waited ~8 ms for it on a busy machine.
+        # numpy's LAPACK, not scipy's: scipy's dgetrs hands even a 56 x 6 solve to a second
+        # OpenBLAS thread, and on a loaded machine waiting for it costs more than the solve.
         self.dense = size <= DENSE_MAX
         self.row_scale = self.col_scale = None
         if equal and not self.dense:

@@ -101,7 +101,7 @@ def _optimize_jerk(t0, durations, values):
 
     from scipy.optimize import minimize
 
-    # limited memory: BFGS's dense inverse update is O(n^3) a step (2 s at 500 knots), this is O(n)
+    # limited memory: BFGS's dense inverse update is O(n^2) memory and work a step, this is O(n)
     with one_blas_thread():
         res = minimize(fun, z0, jac=True, method="L-BFGS-B",
                        options={"gtol": 1e-8, "ftol": 1e-15, "maxcor": 20, "maxiter": 200 + 20 * n})

@@ -6,8 +6,8 @@ trajectory lives in the 8th digit of its samples, so ``minjerk report`` must
 read back exactly what ``plan`` scored).  Times are written the same way, so
 the caller passes grid times already rounded to what the user wrote.
 
-The engine is polars (:mod:`minjerk_cli.io.csv_engine`): about 0.3 s to write
-10^6 x 7 values, against 5 s for ``%.17g`` formatting in Python.  Without it
+The engine is polars (:mod:`minjerk_cli.io.csv_engine`), an order of magnitude
+faster than ``%.17g`` formatting in Python (docs/performance.md).  Without it
 the module falls back to Python's ``repr`` (also shortest round-trip, but
 ``1e-05`` where polars writes ``0.00001``) and a row loop: the same values,
 15 to 40 times slower.  The reader is :mod:`minjerk_cli.io.trajectory_csv`.
