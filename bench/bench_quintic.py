@@ -6,11 +6,12 @@
   bc_type=rest)`` plus one evaluation on the same grid, interleaved
   ``--repeats`` times after a warm-up; ratio = median of the per-round ratios.
 * ``scale``: ``mj.plan`` of N x 6 samples at h = 1 ms with a knot every second,
-  one child process per N (peak RSS from ``os.wait4``; time of the second call
-  in the child, after a warm-up call at 10^4).
+  ``--rounds`` fresh child processes per N, interleaved (peak RSS from
+  ``os.wait4``; time of the call at N in the child, after a warm-up call at
+  10^4); medians per N, since the first touch of fresh memory on a VM varies.
 
 Quick run:  python bench/bench_quintic.py --sizes 1e5,1e6
-Full run:   python bench/bench_quintic.py            (10^5, 10^6, 10^7; about a minute)
+Full run:   python bench/bench_quintic.py            (10^5, 10^6, 10^7, 5 rounds; about a minute)
 """
 
 from __future__ import annotations
@@ -80,17 +81,29 @@ def child(samples: int) -> None:
     print(json.dumps({"samples": int(traj.positions.shape[0]), "wall": wall}))
 
 
-def scale(sizes: list[int]) -> None:
+def scale(sizes: list[int], rounds: int) -> None:
+    """``rounds`` fresh children per size, interleaved over the sizes; medians per size."""
+    walls: dict[int, list[float]] = {n: [] for n in sizes}
+    rss: dict[int, list[int]] = {n: [] for n in sizes}
+    samples: dict[int, int] = {}
+    for _ in range(rounds):
+        for n in sizes:
+            r = run_child([sys.executable, __file__, "--child", str(n)], cwd=REPO)
+            if r.returncode != 0:
+                raise SystemExit(f"child {n} failed: {r.stderr[-400:]}")
+            got = json.loads(r.stdout.strip().splitlines()[-1])
+            samples[n] = got["samples"]
+            walls[n].append(got["wall"])
+            rss[n].append(r.maxrss)
     rows, per = [], {}
     for n in sizes:
-        r = run_child([sys.executable, __file__, "--child", str(n)], cwd=REPO)
-        if r.returncode != 0:
-            raise SystemExit(f"child {n} failed: {r.stderr[-400:]}")
-        got = json.loads(r.stdout.strip().splitlines()[-1])
-        per[n] = got["wall"] / got["samples"]
-        rows.append([f"{got['samples']:,}", fmt_s(got["wall"]), f"{per[n] * 1e9:.0f} ns", fmt_mib(r.maxrss),
-                     f"{r.maxrss / got['samples']:.0f}"])
-    print(table(["samples x 6", "mj.plan wall", "per sample", "child peak RSS", "bytes / sample"], rows))
+        wall, peak = median(walls[n]), max(rss[n])
+        per[n] = wall / samples[n]
+        rows.append([f"{samples[n]:,}", fmt_s(wall), fmt_s(min(walls[n])), f"{per[n] * 1e9:.0f} ns", fmt_mib(peak),
+                     f"{peak / samples[n]:.0f}"])
+    print(table(["samples x 6", "mj.plan wall (median)", "min", "per sample", "child peak RSS (largest)",
+                 "bytes / sample"], rows))
+    print(f"\n({rounds} fresh child processes per size, interleaved.)")
     if len(sizes) > 1:
         lo, hi = min(sizes), max(sizes)
         flat = per[hi] / per[lo]
@@ -102,6 +115,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--sizes", default="1e5,1e6,1e7")
+    ap.add_argument("--rounds", type=int, default=5, help="fresh children per size (part scale)")
     ap.add_argument("--parts", default="small,scale")
     ap.add_argument("--child", type=int, default=0, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -114,7 +128,7 @@ def main() -> None:
     if "small" in args.parts:
         small(args.repeats)
     if "scale" in args.parts:
-        scale([int(float(s)) for s in args.sizes.split(",") if s.strip()])
+        scale([int(float(s)) for s in args.sizes.split(",") if s.strip()], args.rounds)
 
 
 if __name__ == "__main__":

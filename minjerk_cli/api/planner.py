@@ -22,6 +22,7 @@ from minjerk_cli.api.fit_kept import fit_kept_duration, fit_step
 from minjerk_cli.api.retiming import retime_with_info
 from minjerk_cli.api.torques import effort_fit, torque_score
 from minjerk_cli.core import metrics
+from minjerk_cli.core.linalg import all_finite
 from minjerk_cli.core.resample import output_times, resample
 from minjerk_cli.core.snap import end_step, snap_nearest
 from minjerk_cli.errors import InputError, NumericalError
@@ -105,7 +106,7 @@ def _solve(knots: Knots, method: str, config: dict, values: np.ndarray | None,
     problem = Problem.from_knots(knots, values, anywhere=anywhere)
     _check_memory(knots, problem.n_joints)
     result = spec(problem, config, progress=progress)
-    if not np.isfinite(result.samples).all():
+    if not all_finite(result.samples):
         raise NumericalError(f"{knots.source}: the {method} method produced non-finite samples "
                              "(values too large for double precision?)")
     torques = None

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["RUIZ_SWEEPS", "band_storage", "block_columns", "block_rows", "lapack", "ruiz_scale", "ruiz_scale_blocks",
-           "spd_banded_solve"]
+__all__ = ["all_finite", "band_storage", "block_columns", "block_rows", "lapack", "ruiz_scale", "ruiz_scale_blocks", "RUIZ_SWEEPS", "spd_banded_solve"]
 
 #: Sweeps of Ruiz equilibration: each halves the log-spread of row and column
 #: magnitudes, and eight bring the piecewise system's scales (powers of the
@@ -232,3 +231,19 @@ def _load_flapack():
     for routine in ("dgbtrf", "dgbtrs", "dpbtrf", "dpbtrs"):
         getattr(module, routine)
     return module
+
+
+def all_finite(a: np.ndarray) -> bool:
+    """True when every element is finite: two reductions, no boolean array the size of ``a``.
+
+    The minimum and the maximum are NaN when any element is, and infinite when any is.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> all_finite(np.array([1.0, -2.0])), all_finite(np.array([1.0, np.nan])), all_finite(np.array([-np.inf, 1.0]))
+    (True, False, False)
+    """
+    if a.size == 0:
+        return True
+    return bool(np.isfinite(a.min()) and np.isfinite(a.max()))

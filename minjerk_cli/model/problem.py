@@ -60,7 +60,7 @@ def jerk_stencil(theta: np.ndarray) -> np.ndarray:
     return out
 
 
-def clean_times(times: np.ndarray, top: float | None = None) -> np.ndarray:
+def clean_times(times: np.ndarray, top: float | None = None, *, overwrite: bool = False) -> np.ndarray:
     """Times [s] rounded to 12 significant digits of the largest (grid times without last-bit noise).
 
     Parameters
@@ -69,6 +69,8 @@ def clean_times(times: np.ndarray, top: float | None = None) -> np.ndarray:
     top : float, optional
         The largest |time| of the whole grid, when ``times`` is part of it
         (so a part rounds exactly as the whole does).
+    overwrite : bool
+        Round a float64 ``times`` in place (a grid the caller has just made).
 
     Examples
     --------
@@ -83,7 +85,7 @@ def clean_times(times: np.ndarray, top: float | None = None) -> np.ndarray:
     # np.round's own steps (multiply by 10^d, rint, divide), in place: no temporaries
     # of the grid's size; 10^d is exact for d <= 22, as np.round's factor is
     scale = 10.0 ** digits
-    out = np.multiply(times, scale)
+    out = np.multiply(times, scale, out=times if overwrite else None)
     np.rint(out, out=out)
     out /= scale
     return out
@@ -211,7 +213,7 @@ class Problem:
             return self.sample_times
         grid = np.arange(self.n + 1, dtype=np.float64)
         grid *= self.h
-        return clean_times(grid, self.n * self.h)
+        return clean_times(grid, self.n * self.h, overwrite=True)
 
     def time_at(self, index: np.ndarray | int) -> np.ndarray:
         """The sample times of some indices, bit for bit as :attr:`times` holds them, without building it.

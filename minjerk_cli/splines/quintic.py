@@ -40,11 +40,20 @@ def exact_at_knots(out: np.ndarray, t: np.ndarray, times: np.ndarray, values: np
     array([[0. ],
            [0.9]])
     """
-    if t.ndim == 1 and t.size:
-        at = np.minimum(times.searchsorted(t), times.size - 1)
-        hit = times[at] == t
-        if hit.any():
-            out[hit] = values[at[hit]]
+    if t.ndim != 1 or not t.size:
+        return out
+    if t.size > 4 * times.size and bool((t[1:] >= t[:-1]).all()):
+        # sorted times, many per knot (a grid): look each knot up among them, O(L log N) not O(N log L)
+        lo, hi = t.searchsorted(times, "left"), t.searchsorted(times, "right")
+        count = hi - lo
+        if count.any():
+            first = np.repeat(lo - (np.cumsum(count) - count), count)  # each hit's row, less its rank
+            out[first + np.arange(int(count.sum()))] = np.repeat(values, count, axis=0)
+        return out
+    at = np.minimum(times.searchsorted(t), times.size - 1)
+    hit = times[at] == t
+    if hit.any():
+        out[hit] = values[at[hit]]
     return out
 
 
