@@ -31,7 +31,7 @@ from math import comb
 
 import numpy as np
 
-from minjerk_cli.core.linalg import block_columns, block_rows, lapack, ruiz_scale_blocks
+from minjerk_cli.core.linalg import all_finite, block_columns, block_rows, lapack, ruiz_scale_blocks
 from minjerk_cli.errors import NumericalError
 from minjerk_cli.model.problem import Problem
 
@@ -456,7 +456,7 @@ def check_constraints(problem: Problem, samples: np.ndarray, fixed: np.ndarray, 
     got = samples[problem.fixed_index]
     worst = float(np.max(np.abs(got - fixed))) if fixed.size else 0.0
     scale = max(1.0, float(np.max(np.abs(fixed))))
-    if not np.isfinite(samples).all() or worst > CONSTRAINT_RTOL * scale:
+    if not all_finite(samples) or worst > CONSTRAINT_RTOL * scale:
         raise NumericalError(
             f"{what}: the solve missed a constrained sample by {worst:.3g} "
             f"(allowed {CONSTRAINT_RTOL * scale:.3g}); the result was discarded"
