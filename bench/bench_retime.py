@@ -98,15 +98,16 @@ def child_core(repeats: int, seed: int) -> None:
     print(json.dumps(rows))
 
 
-def child_scale(objective: str, n_knots: int, repeats: int, seed: int) -> None:
+def child_scale(objective: str, n_knots: int, repeats: int, seed: int, shape: str | None) -> None:
     import minjerk_cli as mj
 
-    mj.retime(smooth_knots(5, seed), objective)  # warm-up: imports
+    extra = {} if shape is None else {"shape": shape}
+    mj.retime(smooth_knots(5, seed), objective, **extra)  # warm-up: imports
     knots = smooth_knots(n_knots, seed)
     wall = []
     for _ in range(repeats):
         w = time.perf_counter()
-        out = mj.retime(knots, objective)
+        out = mj.retime(knots, objective, **extra)
         wall.append(time.perf_counter() - w)
     print(json.dumps({"wall": wall, "duration": out.duration}))
 
@@ -137,6 +138,8 @@ def run_scale(args, package: str | None, timeout: float | None) -> dict:
                 continue
             cmd = [sys.executable, __file__, "--child-scale", objective, str(n), "--repeats",
                    str(args.scale_repeats), "--seed", str(args.seed)]
+            if args.shape and objective == "time":
+                cmd += ["--shape", args.shape]
             print(f"[{'reference' if package else 'current'} {objective} {n} knots ...]", file=sys.stderr, flush=True)
             run = run_child(cmd, timeout=timeout, env=_env(package), cwd=REPO)
             results[(objective, n)] = json.loads(run.stdout) if run.returncode == 0 else {"failed": run.wall}
@@ -213,6 +216,8 @@ def main() -> None:
     parser.add_argument("--jerk-sizes", default="50,200,500")
     parser.add_argument("--reference", help="a folder holding another minjerk_cli, run side by side")
     parser.add_argument("--timeout", type=float, default=60.0, help="per reference run of part scale [s]")
+    parser.add_argument("--shape", choices=("free", "min-jerk"),
+                        help="part scale, objective time: pass shape= to mj.retime (default: its default)")
     parser.add_argument("--child-core", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--child-scale", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -220,7 +225,7 @@ def main() -> None:
         child_core(args.repeats, args.seed)
         return
     if args.child_scale:
-        child_scale(args.child_scale[0], int(args.child_scale[1]), args.repeats, args.seed)
+        child_scale(args.child_scale[0], int(args.child_scale[1]), args.repeats, args.seed, args.shape)
         return
 
     print("## retime benchmark\n")
@@ -235,7 +240,9 @@ def main() -> None:
     if "scale" in parts:
         results = run_scale(args, None, None)
         reference = run_scale(args, args.reference, args.timeout) if args.reference else None
-        print(f"mj.retime on random smooth knots at 1 kHz, median of {args.scale_repeats} runs, a child per size\n")
+        shape = f", shape={args.shape!r} for time" if args.shape else ""
+        print(f"mj.retime on random smooth knots at 1 kHz{shape}, median of {args.scale_repeats} runs, a child per "
+              "size\n")
         print(scale_table(results, reference, args.timeout) + "\n")
     print("load average at the end: " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
 

@@ -315,7 +315,7 @@ def _retimed(knots: Knots, method: str, cfg: dict, retime: str | None, weight: f
                          "retime", keyword="retime")
     if shape is None:  # the shape-free search plans exact knots: with bands the min-jerk timing
         free = retime == "time" and _keeps(knots, method, cfg) and knots.tolerance is None
-        shape = "free" if free else "min-jerk"
+        shape = None if free else "min-jerk"  # None: free where the table is small enough (retime_with_info)
     elif shape == "free" and not _keeps(knots, method, cfg):
         raise InputError(f"retime_shape: 'free' times are planned with the limits kept, which the {method} method "
                          f"{'does not do' if cfg['limits']['mode'] != 'report-only' else 'is not asked to do'}",

@@ -29,7 +29,12 @@ from minjerk_cli.model.validate import number
 from minjerk_cli.solvers.quintic import banded_knot_values
 from minjerk_cli.splines.quintic import QuinticSpline
 
-__all__ = ["SHAPES", "retime", "retime_with_info"]
+__all__ = ["FREE_SHAPE_MAX_KNOTS", "SHAPES", "retime", "retime_with_info"]
+
+#: Most knots for which ``"time"`` searches with the shape free unless told otherwise: that search makes
+#: feasibility solves of the whole table for every duration it tries, so its cost grows as the square of
+#: the knots, where the min-jerk shape's timing grows about linearly (docs/performance.md, section 9).
+FREE_SHAPE_MAX_KNOTS = 16
 
 
 def retime(knots: Knots, objective: str = "jerk", weight: float | None = None, *,
@@ -52,10 +57,11 @@ def retime(knots: Knots, objective: str = "jerk", weight: float | None = None, *
     check_period : float, optional
         The grid the limits are met on (default the table's sample period).
     shape : {"free", "min-jerk"}, optional
-        For ``"time"``: ``"free"`` (the default) gives the shortest times at which some trajectory keeps
-        the limits for all t (:func:`~minjerk_cli.core.limits_retime.shortest_time`; plan them with the
-        limits kept); ``"min-jerk"`` the shortest at which the min-jerk shape keeps them.  The other
-        objectives keep the min-jerk shape.
+        For ``"time"``: ``"free"`` gives the shortest times at which some trajectory keeps the limits for
+        all t (:func:`~minjerk_cli.core.limits_retime.shortest_time`; plan them with the limits kept);
+        ``"min-jerk"`` the shortest at which the min-jerk shape keeps them.  The default is ``"free"``
+        up to :data:`FREE_SHAPE_MAX_KNOTS` knots and ``"min-jerk"`` beyond, with a note on the table.
+        The other objectives keep the min-jerk shape.
 
     Returns
     -------
@@ -93,6 +99,11 @@ def retime_with_info(knots: Knots, objective: str, weight: float | None, check_p
     shaped, info = _min_jerk_shaped(knots, objective, weight, check_period)
     if objective != "time" or shape == "min-jerk":
         return shaped, info
+    if shape is None and knots.n_knots > FREE_SHAPE_MAX_KNOTS:
+        note = (f"{knots.source}: retime: {knots.n_knots} knots are timed for the min-jerk shape; the search with "
+                f"the shape free, whose cost grows as the square of the knots, is the default up to "
+                f"{FREE_SHAPE_MAX_KNOTS} (retime_shape='free' asks for it)")
+        return replace(shaped, notes=shaped.notes + (note,)), info
     return _shape_free(knots, check_period, info)
 
 

@@ -74,3 +74,28 @@ def test_the_min_jerk_shape_stays_available():
     shaped = mj.retime(knots, "time", shape="min-jerk")
     free = mj.retime(knots, "time")
     assert free.duration < shaped.duration
+
+
+def test_many_knots_are_timed_for_the_min_jerk_shape_with_a_note(monkeypatch, tmp_path):
+    """Above FREE_SHAPE_MAX_KNOTS the default is the min-jerk timing (the free search grows as L^2), said in a
+    note; an explicit shape is obeyed at any size."""
+    from minjerk_cli.api import retiming
+
+    knots = mj.load_knots(PUMA_LIMITS)
+    monkeypatch.setattr(retiming, "FREE_SHAPE_MAX_KNOTS", knots.n_knots - 1)
+    table, info = retiming.retime_with_info(knots, "time", None, None)
+    shaped, shaped_info = retiming.retime_with_info(knots, "time", None, None, "min-jerk")
+    assert info.shape == "min-jerk" and info.refine is None
+    np.testing.assert_array_equal(table.times, shaped.times)
+    assert table.notes[-1].startswith(f"{PUMA_LIMITS}: retime: {knots.n_knots} knots are timed for the min-jerk "
+                                      "shape")
+    assert "retime_shape='free'" in table.notes[-1] and not shaped.notes
+    traj = mj.plan(knots, retime="time")
+    assert traj.retimed.shape == "min-jerk" and traj.knots.duration == shaped.duration
+    assert any("timed for the min-jerk shape" in n for n in traj.knots.notes)
+    r = invoke(["plan", PUMA_LIMITS, "--retime", "time", "--no-plots", "-q", "--out", tmp_path / "o"])
+    assert r.exit_code == 0, r.stderr
+    assert "minjerk: note:" in r.stderr and "timed for the min-jerk shape" in r.stderr
+    monkeypatch.setattr(retiming, "FREE_SHAPE_MAX_KNOTS", 2)
+    with pytest.raises(mj.InputError, match=r"retime_shape: 'free' times are planned with the limits kept"):
+        mj.plan(knots, retime="time", retime_shape="free", limits="report-only")
