@@ -107,10 +107,23 @@ def _by_runs(d: np.ndarray, x: np.ndarray, t: np.ndarray, out: np.ndarray, rows:
                 part += row[:size]
 
 
+#: Values (times x columns) up to which all coefficients are gathered at once (small arrays: fewer calls).
+_SMALL = 4096
+
+
 def _gathered(d: np.ndarray, x: np.ndarray, t: np.ndarray, out: np.ndarray, rows: int) -> None:
     """Horner over any times, each time's piece coefficients gathered, in blocks of ``rows``."""
     n, k = out.shape
     inner = np.ascontiguousarray(x[1:-1])
+    if n * k <= _SMALL:
+        piece = inner.searchsorted(t, side="right")
+        tau = (t - x[piece])[:, None]
+        gathered = d[:, piece]  # (deg+1, n, K): one gather
+        out[...] = gathered[0]
+        for row in gathered[1:]:
+            out *= tau
+            out += row
+        return
     gathered = np.empty((min(rows, n), k))
     # the coefficient tables piece-major, so one gather reads a contiguous (K,) row per time
     table = [np.ascontiguousarray(row) for row in d]

@@ -29,6 +29,10 @@ from minjerk_cli.splines.hermite import min_jerk_pieces, natural_states, piece_c
 __all__ = ["QuinticSpline", "exact_at_knots"]
 
 
+#: Times from which a sorted array's knot samples are found by looking the knots up among the times.
+_LOOKUP_KNOTS = 4096
+
+
 def exact_at_knots(out: np.ndarray, t: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Positions ``out`` (len(t), K) with every sample at a knot time set to that knot's value, in place.
 
@@ -42,7 +46,7 @@ def exact_at_knots(out: np.ndarray, t: np.ndarray, times: np.ndarray, values: np
     """
     if t.ndim != 1 or not t.size:
         return out
-    if t.size > 4 * times.size and bool((t[1:] >= t[:-1]).all()):
+    if t.size > max(4 * times.size, _LOOKUP_KNOTS) and bool((t[1:] >= t[:-1]).all()):
         # sorted times, many per knot (a grid): look each knot up among them, O(L log N) not O(N log L)
         lo, hi = t.searchsorted(times, "left"), t.searchsorted(times, "right")
         count = hi - lo
