@@ -70,8 +70,22 @@ def machine() -> dict[str, str]:
     }
 
 
+def compile_package() -> str:
+    """Byte-compile ``minjerk_cli`` in place, as an installed package is (pip compiles at install).
+
+    Where ``PYTHONDONTWRITEBYTECODE`` is set (this sandbox sets it) an editable checkout has no
+    bytecode, and every child process would compile the package's modules again (about 0.2 s a
+    command line run), which no installed copy does.  The ``__pycache__`` folders are git-ignored.
+    """
+    import compileall
+
+    compileall.compile_dir(str(REPO / "minjerk_cli"), quiet=1)
+    return "minjerk_cli byte-compiled in place (as pip installs it)"
+
+
 def print_machine(info: dict[str, str] | None = None) -> None:
     info = info or machine()
+    info["bytecode"] = compile_package()
     for k, v in info.items():
         print(f"- {k}: {v}")
     print()
