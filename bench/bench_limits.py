@@ -259,7 +259,7 @@ def retime_table() -> str:
     for name in ("pick_place_limits.yaml", "puma560_limits.yaml"):
         k, limits = load(name, H)
         began = time.perf_counter()
-        today = mj.retime(k, "time")
+        today = mj.retime(k, "time", shape="min-jerk")
         wall_today = time.perf_counter() - began
         cost_today = float(continuous_cost(QuinticSpline(today.times, today.values)).sum())
         rows.append([name, "retime time (min-jerk shape)", f"{today.duration:.3f} s", f"{cost_today:.4g}", "<= 1",

@@ -33,18 +33,20 @@ from minjerk_cli.errors import InputError, NumericalError
 from minjerk_cli.io.knot_file import load_knots
 from minjerk_cli.model.grid import seconds
 from minjerk_cli.model.knots import Knots
-from minjerk_cli.model.problem import Problem
+from minjerk_cli.model.problem import Problem, clean_times
 from minjerk_cli.model.result import Diagnostics, Result
 from minjerk_cli.model.score import Interval, Violation
 from minjerk_cli.model.torques import TorqueScore
 from minjerk_cli.model.trajectory import Trajectory
 
-__all__ = ["STEP_RTOL", "TIMESTAMPS", "assess", "check", "Criteria", "intervals_text", "sample_period", "time_grid",
-           "trajectory_columns"]
+__all__ = ["MIN_STEP_FRACTION", "STEP_RTOL", "TIMESTAMPS", "assess", "check", "Criteria", "intervals_text", "nominal_grid",
+           "nominal_times", "sample_period", "time_grid", "trajectory_columns"]
 
 #: How far the first and the last time of a CSV with unequal steps may be from 0 and from the
 #: knots' end, in median steps: timestamp jitter, not another time base.
 END_SLACK = 0.01
+#: The smallest step, as a fraction of the median, of a CSV taken at its times as written.
+MIN_STEP_FRACTION = 1e-3
 #: How :func:`assess` may take the times of a CSV with unequal steps.
 TIMESTAMPS = ("as-written", "nominal")
 #: Intervals a ``check`` line names before it says how many more the report lists.
@@ -70,11 +72,14 @@ def trajectory_columns(columns: tuple[str, ...]) -> list[int]:
     return [columns.index(b) for b in base]
 
 
-def time_grid(times: np.ndarray, source: str) -> TimeSteps:
+def time_grid(times: np.ndarray, source: str, as_written: bool = True) -> TimeSteps:
     """The CSV's time steps: uniform, or the median step and the jitter; refuses times that do not increase.
 
     The times must also start at 0 (within :data:`END_SLACK` of the median
-    step when the steps are unequal).
+    step when the steps are unequal).  Taken ``as_written``, no two may be
+    closer than :data:`MIN_STEP_FRACTION` of the median step: the
+    derivatives between such samples are the noise of their values over
+    the tiny step.
 
     Examples
     --------
@@ -96,6 +101,14 @@ def time_grid(times: np.ndarray, source: str) -> TimeSteps:
     slack = 1e-9 * max(1.0, abs(times[-1]))
     if not grid.uniform:
         slack = max(slack, END_SLACK * grid.median)
+        if as_written and grid.smallest < MIN_STEP_FRACTION * grid.median:
+            k = int(np.argmin(steps))
+            # the derivatives between such samples are their values' noise over the tiny step
+            raise InputError.at(source, "time", f"rows {k + 2} and {k + 3} (t = {times[k]:.12g} s and "
+                                                f"{times[k + 1]:.12g} s) are {steps[k]:.3g} s apart, "
+                                                f"{steps[k] / grid.median:.2g} of the median step: drop one, or take "
+                                                "the samples as evenly spaced (timestamps 'nominal')",
+                                keyword="timestamps")
     if abs(times[0]) > slack:
         raise InputError.at(source, "time", f"must start at 0, starts at {times[0]:g}")
     return grid
@@ -149,7 +162,7 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
     if timestamps not in TIMESTAMPS:
         raise InputError(f"timestamps: expected one of {', '.join(TIMESTAMPS)}, got {timestamps!r}",
                          keyword="timestamps")
-    grid = time_grid(times, source)
+    grid = time_grid(times, source, as_written=timestamps == "as-written")
     entry = {**grid.to_dict(), "timestamps": timestamps}
     if grid.uniform:
         return _assess_uniform(values, columns, knots_path, source, grid.step, float(times[-1]), entry,
@@ -157,14 +170,46 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
     if timestamps == "as-written":
         return _assess_unequal(times, values, columns, knots_path, source, grid, entry, urdf=urdf,
                                joint_limits=joint_limits)
-    h = float(f"{(times[-1] - times[0]) / (times.size - 1):.6g}")  # the mean step, without the clock's noise
+    h, end = nominal_grid(times, source, "score")
+    return _assess_uniform(values, columns, knots_path, source, h, end, entry, urdf=urdf, joint_limits=joint_limits)
+
+
+def nominal_grid(times: np.ndarray, source: str, what: str = "use") -> tuple[float, float]:
+    """The even grid samples with clock noise in their times were taken on: its step and end [s].
+
+    The step is the mean step at 6 significant digits (without the clock's noise); the grid must end
+    within :data:`END_SLACK` of a step of the last time, else an InputError (``what`` the samples'
+    use, for its message: "score", "resample").
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> nominal_grid(np.array([0.0, 0.0010000001, 0.0019999998, 0.003]), "t.csv")
+    (0.001, 0.003)
+    """
+    h = float(f"{(times[-1] - times[0]) / (times.size - 1):.6g}")
     end = seconds((times.size - 1) * h)
     if abs(end - times[-1]) > END_SLACK * h:
         raise InputError.at(source, "time", f"{times.size} evenly spaced samples at h = {h:g} s end at {end:g} s, "
-                                            f"but the last time is {times[-1]:.12g} s; score them at the times "
+                                            f"but the last time is {times[-1]:.12g} s; {what} them at the times "
                                             "as written (timestamps 'as-written')",
                             keyword="timestamps")
-    return _assess_uniform(values, columns, knots_path, source, h, end, entry, urdf=urdf, joint_limits=joint_limits)
+    return h, end
+
+
+def nominal_times(times: np.ndarray, source: str, what: str = "use") -> np.ndarray:
+    """``times`` as the even grid of :func:`nominal_grid` when their steps are unequal, else as they are.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> nominal_times(np.array([0.0, 0.00101, 0.00199, 0.003]), "t.csv").tolist()
+    [0.0, 0.001, 0.002, 0.003]
+    """
+    if time_grid(times, source, as_written=False).uniform:
+        return times
+    h, end = nominal_grid(times, source, what)
+    return clean_times(np.arange(times.size, dtype=np.float64) * h, end, overwrite=True)
 
 
 def _assess_uniform(values: np.ndarray, columns: tuple[str, ...], knots_path, source: str, h: float, end: float,

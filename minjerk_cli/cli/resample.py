@@ -21,12 +21,19 @@ def resample_command(
     period: Annotated[float, typer.Option("--period", "-p", metavar="SECONDS", help="Output sample period [s]; must divide the duration.", show_default=False)],
     out: Annotated[str, typer.Option("--out", "-o", metavar="PATH", help="Output CSV file; '-' (the default) writes to stdout.")] = "-",
     derivatives: Annotated[bool, typer.Option("--derivatives", help="Add velocity, acceleration and jerk columns.")] = False,
+    timestamps: Annotated[str, typer.Option("--timestamps", metavar="HOW", help="For a CSV with unequal time steps: as-written (the samples were taken at these times) or nominal (they are evenly spaced and the times carry clock noise).")] = "as-written",
 ) -> None:
     """Resample a trajectory with a C4 quintic spline through its samples (method on stderr)."""
     import numpy as np
 
+    if timestamps not in lib.TIMESTAMPS:
+        raise InputError(f"timestamps: expected one of {', '.join(lib.TIMESTAMPS)}, got {timestamps!r}",
+                         keyword="timestamps")
     times, values, columns, source = read_trajectory_input(trajectory)
-    lib.sample_period(times, source)
+    if timestamps == "nominal":
+        times = lib.nominal_times(times, source, "resample")
+    else:
+        lib.sample_period(times, source)
     keep = lib.trajectory_columns(columns)
     joints = tuple(columns[i] for i in keep)
     if not joints:

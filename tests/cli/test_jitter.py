@@ -201,3 +201,51 @@ def test_nominal_refuses_times_that_are_not_even_samples(uneven):
     r = invoke(["check", uneven, "--knots", PUMA, "--max-knot-error", "1", "--timestamps", "nominal"])
     assert r.exit_code == 2
     assert "evenly spaced samples at h = " in r.stderr and "as-written" in r.stderr
+
+
+def test_resample_takes_noisy_stamps_on_even_samples_as_the_nominal_grid(puma_1khz, tmp_path):
+    """resample --timestamps nominal: the samples of an even grid whose stamps carry noise are resampled as
+    what they are, so the result equals resampling the samples on their grid; as written, the noise bends it."""
+    table, traj = puma_1khz
+    t = traj.times + np.random.default_rng(23).uniform(-1e-7, 1e-7, traj.times.size)
+    t[0] = 0.0
+    stamped = write_csv(tmp_path / "stamped.csv", t, traj.positions, table.joints)
+    even = write_csv(tmp_path / "even.csv", traj.times, traj.positions, table.joints)
+    outs = {}
+    for name, path, extra in (("nominal", stamped, ["--timestamps", "nominal"]), ("even", even, []),
+                              ("as-written", stamped, [])):
+        outs[name] = tmp_path / f"{name}_2ms.csv"
+        r = invoke(["resample", path, "--period", "0.002", "--out", outs[name], *extra])
+        assert r.exit_code == 0, r.output
+    nominal, even_out, written = (read_trajectory_path(outs[n])[1] for n in ("nominal", "even", "as-written"))
+    np.testing.assert_array_equal(nominal, even_out)
+    assert np.abs(written - even_out).max() > 1e-6  # the clock's noise, taken as the sampling times
+    r = invoke(["resample", stamped, "--period", "0.002", "--timestamps", "sometimes"])
+    assert r.exit_code == 2 and r.stderr.count("\n") == 1
+    assert "timestamps: expected one of as-written, nominal, got 'sometimes'" in r.stderr
+
+
+def test_resample_nominal_refuses_times_that_are_not_even_samples(uneven, tmp_path):
+    out = tmp_path / "r.csv"
+    r = invoke(["resample", uneven, "--period", "0.002", "--timestamps", "nominal", "--out", out])
+    assert r.exit_code == 2 and not out.exists()
+    assert "evenly spaced samples at h = " in r.stderr and "resample them at the times as written" in r.stderr
+
+
+@pytest.mark.parametrize("command", ["resample", "check", "report"])
+def test_near_duplicate_stamps_are_refused_as_written_and_taken_nominal(command, puma_1khz, tmp_path):
+    """Two stamps a hair apart would put the values' noise over a tiny step into every derivative: refused in
+    one line naming both rows, unless the samples are taken as evenly spaced."""
+    table, traj = puma_1khz
+    t = traj.times.copy()
+    t[101] = t[100] + 1e-9  # a logger that stamped one sample twice, nearly
+    path = write_csv(tmp_path / "dup.csv", t, traj.positions, table.joints)
+    args = {"resample": ["resample", path, "--period", "0.002", "--out", tmp_path / "r.csv"],
+            "check": ["check", path, "--knots", PUMA, "--max-knot-error", "1"],
+            "report": ["report", path, "--knots", PUMA, "--format", "json"]}[command]
+    r = invoke(args)
+    assert r.exit_code == 2 and r.stderr.count("\n") == 1, r.output
+    assert "dup.csv: time: rows 102 and 103 (t = 0.1 s and 0.100000001 s) are 1e-09 s apart" in r.stderr
+    assert "(timestamps 'nominal')" in r.stderr and not (tmp_path / "r.csv").exists()
+    r = invoke([*args, "--timestamps", "nominal"])
+    assert r.exit_code == 0, r.output
