@@ -6,12 +6,14 @@ back gives the same table.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from minjerk_cli.model.knots import Knots
 from minjerk_cli.model.limits import LIMIT_KEYS
+from minjerk_cli.model.robot import RobotModel
 
 __all__ = ["knots_yaml"]
 
@@ -50,4 +52,16 @@ def knots_yaml(table: Knots) -> str:
             if spec:
                 entry[name] = spec
         doc["limits"] = entry
+    if table.robot is not None:
+        doc.update(_robot_entries(table.robot))
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
+
+
+def _robot_entries(robot: RobotModel) -> dict[str, Any]:
+    """``urdf:`` (absolute: the table may be read from anywhere) and the ``dynamics:`` the model was given."""
+    dynamics: dict[str, Any] = {"gravity": [float(g) for g in robot.gravity]}
+    if np.any(robot.armature):
+        dynamics["armature"] = {name: float(a) for name, a in zip(robot.joints, robot.armature, strict=True) if a}
+    if robot.payload is not None:
+        dynamics["payload"] = {"mass": float(robot.payload.mass), "com": [float(c) for c in robot.payload.com]}
+    return {"urdf": str(Path(robot.source).resolve()), "dynamics": dynamics}

@@ -27,7 +27,6 @@ PUMA_URDF = SAMPLES / "puma560_dynamics.urdf"
 DEG = math.pi / 180
 JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
 EFFORT = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])  # the rated torques in puma560_dynamics.urdf [N m]
-DYNAMICS = TORQUE_SAMPLE.read_text().split("\ndynamics:", 1)[1]  # the knot file's dynamics: section
 
 
 def invoke(args):
@@ -49,16 +48,24 @@ def reference_torques(data: np.ndarray, head: list[str]) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def fitted(tmp_path_factory) -> tuple[Path, Path]:
-    """The PUMA knots at 1 kHz with the duration fitted to the limits and efforts; its knots with the dynamics."""
+    """The PUMA knots at 1 kHz with the duration fitted to the limits and efforts; its knots_fitted.yaml, which
+    names the URDF and holds the dynamics: section, so it is checked with the efforts as planned."""
     folder = tmp_path_factory.mktemp("fitted")
     out = folder / "out"
     r = invoke(["plan", TORQUE_SAMPLE, "--sample-period", "0.001", "--fit-duration", "--derivatives", "--no-plots",
                 "-q", "--out", out])
     assert r.exit_code == 0, r.stderr
-    shutil.copy(PUMA_URDF, folder / PUMA_URDF.name)
-    knots = folder / "fitted.yaml"
-    knots.write_text((out / "knots_fitted.yaml").read_text() + f"urdf: {PUMA_URDF.name}\ndynamics:" + DYNAMICS)
-    return out / "trajectory.csv", knots
+    return out / "trajectory.csv", out / "knots_fitted.yaml"
+
+
+def test_the_fitted_table_carries_the_model_it_was_planned_with(fitted):
+    """knots_fitted.yaml names the URDF (absolute) and writes back the dynamics section: the same robot."""
+    _, knots = fitted
+    planned, again = mj.load_knots(TORQUE_SAMPLE).robot, mj.load_knots(knots).robot
+    assert again is not None and Path(again.source) == PUMA_URDF.resolve()
+    np.testing.assert_array_equal(again.armature, planned.armature)
+    np.testing.assert_array_equal(again.gravity, planned.gravity)
+    assert again.effort_limits().tolist() == planned.effort_limits().tolist()
 
 
 @pytest.fixture(scope="module")
