@@ -98,6 +98,9 @@ def plan_command(
         raise InputError(f"--ros-points {ros_points}: the points of trajectory.ros.yaml; add --format ros")
     config = lib.load_config(config_file, sets or (), sets_name="--set")
     plan_options(solver, tolerance)  # an unknown method or a flag it cannot honour fails before any work
+    if jerk_weight is not None and solver != "torque-change":
+        raise InputError(f"--jerk-weight {jerk_weight:g}: the weight of jerk in the torque-change objective; add "
+                         f"--solver torque-change (the {solver} method does not use it)")
     load = dict(sample_period=sample_period, duration=duration, units=units, urdf=urdf, joint_limits=joint_limits,
                 velocity_scale=velocity_scale, acceleration_scale=acceleration_scale, ros_scale=ros_scale,
                 waypoint_states=waypoint_states)

@@ -754,3 +754,11 @@ def test_command_help(command):
     r = invoke([command, "--help"])
     assert r.exit_code == 0
     assert "--out" in r.stdout
+
+
+@pytest.mark.parametrize("solver", ["quintic", "exact"])
+def test_jerk_weight_is_refused_for_a_method_that_does_not_use_it(solver, tmp_path):
+    out = tmp_path / "out"
+    r = invoke(["plan", PUMA, "--solver", solver, "--jerk-weight", "0.1", "--no-plots", "--out", out])
+    assert_input_error(r, rf"--jerk-weight 0\.1: the weight of jerk in the torque-change objective; add --solver "
+                          rf"torque-change \(the {solver} method does not use it\)", out)
