@@ -218,10 +218,13 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> None:
 
 
 def _where(keys: list) -> str:
-    """``joints[2].cost`` from the keys and indices leading to a value."""
+    """``joints[2].cost`` from the keys and indices leading to a value (``joints[2] (j3).cost`` for a named entry)."""
     out = ""
     for k in keys:
-        out += f"[{k}]" if isinstance(k, int) else (f".{k}" if out else str(k))
+        if isinstance(k, tuple):
+            out += f"[{k[0]}] ({k[1]})"
+        else:
+            out += f"[{k}]" if isinstance(k, int) else (f".{k}" if out else str(k))
     return out or "the value"
 
 
@@ -231,6 +234,8 @@ def _nonfinite(value: float) -> str:
 
 def _refuse(source: str | None, keys: list, value: float) -> NumericalError:
     where = f"{_where(keys)} is {_nonfinite(value)}"
+    if any(isinstance(k, tuple) for k in keys):  # a named entry (a joint): a figure of the user's data
+        where += ", beyond double precision (values too large for their units? rescale them)"
     return NumericalError(f"{source}: {where}" if source else where)
 
 
@@ -246,7 +251,8 @@ def _jsonable(value: Any, keys: list, source: str | None) -> Any:
     if isinstance(value, (list, tuple)):
         out = []
         for i, v in enumerate(value):
-            keys.append(i)
+            named = isinstance(v, dict) and isinstance(v.get("name"), str)
+            keys.append((i, v["name"]) if named else i)
             out.append(_jsonable(v, keys, source))
             keys.pop()
         return out

@@ -224,3 +224,23 @@ def test_the_csv_engine_stands_aside_when_an_address_space_limit_leaves_it_no_ro
     write_rows(buf, times, samples, ("a", "b"))  # through the Python writer
     t, v, _ = read_trajectory_bytes(buf.getvalue(), "x.csv")  # and the Python reader
     assert np.array_equal(t, times) and np.array_equal(v, samples)
+
+
+@pytest.mark.parametrize("fmt", ["text", "json"])
+def test_report_of_a_csv_beyond_double_precision_names_the_joint(tmp_path, fmt):
+    """A figure that overflows is exit 3 in one line naming the file, the joint and what to do, not a bare field path."""
+    from typer.testing import CliRunner
+
+    from minjerk_cli.cli import app
+
+    t = np.arange(3501) * 0.01
+    x = np.zeros((3501, 6))
+    x[1000:1010, 2] = 1e305
+    path = tmp_path / "huge.csv"
+    path.write_text("time,j1,j2,j3,j4,j5,j6\n" + "".join(
+        f"{float(a)!r}," + ",".join(repr(float(v)) for v in row) + "\n" for a, row in zip(t, x, strict=True)))
+    args = ["report", str(path), "--knots", str(PUMA)] + ([] if fmt == "text" else ["--format", "json"])
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 3 and r.stderr.count("\n") == 1 and r.stdout == "", r.output
+    assert "joints[2] (j3).cost_controller is inf, beyond double precision" in r.stderr
+    assert "rescale them" in r.stderr
