@@ -95,7 +95,7 @@ def test_plan_of_huge_knots_on_a_tiny_grid_is_finite_or_exit_3(tmp_path, h, solv
         assert_complete_set(out)
         _no_non_finite_text(out)
     else:
-        assert_one_error(r, 3, r"big\.yaml: |o/report\.json: joints\[0\]\.\w+ is (inf|nan)")
+        assert_one_error(r, 3, r"big\.yaml: |o/report\.json: joints\[0\] \(a\)\.\w+ is (inf|nan), beyond double precision")
         assert not out.exists()
 
 
