@@ -21,7 +21,7 @@ import numpy as np
 
 from minjerk_cli.model.score import DERIVATIVES, Certificate
 
-__all__ = ["ROUNDING_ALLOWANCE", "certificate", "piecewise_polynomial", "piece_extrema"]
+__all__ = ["ROUNDING_ALLOWANCE", "certificate", "derivative_extrema", "piecewise_polynomial", "piece_extrema"]
 
 #: Relative allowance, of the sum of the magnitudes of a piece's terms, added outwards to every extremum.
 ROUNDING_ALLOWANCE = 1e-12
@@ -126,8 +126,9 @@ def _small_roots(poly: np.ndarray) -> np.ndarray:
     return np.stack([big, small], axis=1)
 
 
-def _extrema(c: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Per column ``(max, its time, min, its time)`` of piecewise polynomials ``c`` (deg+1, m, K), rounded outwards."""
+def _extrema(c: np.ndarray, x: np.ndarray, rounding: float = ROUNDING_ALLOWANCE) -> tuple[np.ndarray, ...]:
+    """Per column ``(max, its time, min, its time)`` of piecewise polynomials ``c`` (deg+1, m, K), rounded outwards
+    by ``rounding`` of the sum of the magnitudes of the terms."""
     deg1, m, k = c.shape
     width = np.diff(x)
     flat = c.reshape(deg1, m * k)
@@ -137,7 +138,7 @@ def _extrema(c: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, ...]:
                        + ([_critical_points(flat[:-1] * np.arange(deg1 - 1, 0, -1)[:, None], wide)]
                           if deg1 > 1 else []))
     value, size = _horner(flat[:, None, :], s)
-    allowance = ROUNDING_ALLOWANCE * size
+    allowance = rounding * size
     slots = s.shape[0]
     top = (value + allowance).reshape(slots * m, k)
     bottom = (value - allowance).reshape(slots * m, k)
@@ -203,9 +204,39 @@ def certificate(rep: Any) -> Certificate | None:
     pieces = _pieces(rep)
     if pieces is None:
         return None
-    c = np.asarray(pieces[0], dtype=float)
+    top, t_top, bottom, t_bottom = derivative_extrema(pieces[0], pieces[1])
+    up = top >= -bottom
+    peak_all, time_all = np.where(up, top, -bottom), np.where(up, t_top, t_bottom)
+    peak = {name: peak_all[order] for name, order in DERIVATIVES}
+    peak_time = {name: time_all[order] for name, order in DERIVATIVES}
+    return Certificate(position_min=bottom[0], position_max=top[0], position_min_time=t_bottom[0],
+                       position_max_time=t_top[0], peak=peak, peak_time=peak_time, pieces=int(np.size(pieces[1]) - 1),
+                       method=METHOD)
+
+
+def derivative_extrema(c: Any, x: Any, rounding: float = ROUNDING_ALLOWANCE) -> tuple[np.ndarray, ...]:
+    """``(max, its time, min, its time)`` of the position and of derivatives 1 to 3, each shape (4, K).
+
+    Parameters
+    ----------
+    c : array_like, shape (deg+1, m, K) or (deg+1, m)
+        ``PPoly`` coefficients (highest power first) of m pieces per column.
+    x : array_like, shape (m+1,)
+        Breakpoints [s], increasing.
+    rounding : float
+        Relative allowance each extremum is rounded outwards by (0: the values as evaluated).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c = np.array([[-1.0], [2.0], [0.0]])   # -s^2 + 2 s on [0, 3]
+    >>> top, t_top, bottom, t_bottom = derivative_extrema(c, np.array([0.0, 3.0]), rounding=0.0)
+    >>> top[:, 0].tolist(), bottom[:, 0].tolist()   # position, velocity, acceleration, jerk
+    ([1.0, 2.0, -2.0, 0.0], [-3.0, -4.0, -2.0, 0.0])
+    """
+    c = np.asarray(c, dtype=float)
     c = c.reshape(c.shape[0], c.shape[1], -1)
-    x = np.asarray(pieces[1], dtype=float)
+    x = np.asarray(x, dtype=float)
     deg, k = c.shape[0] - 1, c.shape[2]
     # the position and its derivatives side by side as columns of one table (leading zeros pad the
     # lower degrees), so all their extrema come from one batch of roots
@@ -216,12 +247,4 @@ def certificate(rep: Any) -> Certificate | None:
         if order <= deg:
             scale = np.array([math.perm(deg - m, order) for m in range(deg + 1 - order)], dtype=float)
             table[order:, :, i * k:(i + 1) * k] = c[:deg + 1 - order] * scale[:, None, None]
-    top, t_top, bottom, t_bottom = _extrema(table, x)
-    up = top >= -bottom
-    peak_all, time_all = np.where(up, top, -bottom), np.where(up, t_top, t_bottom)
-    peak, peak_time = {}, {}
-    for i, (name, _) in enumerate(DERIVATIVES, start=1):
-        peak[name], peak_time[name] = peak_all[i * k:(i + 1) * k], time_all[i * k:(i + 1) * k]
-    return Certificate(position_min=bottom[:k], position_max=top[:k], position_min_time=t_bottom[:k],
-                       position_max_time=t_top[:k], peak=peak, peak_time=peak_time, pieces=int(x.size - 1),
-                       method=METHOD)
+    return tuple(a.reshape(1 + len(orders), k) for a in _extrema(table, x, rounding))

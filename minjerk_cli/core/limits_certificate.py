@@ -3,7 +3,8 @@
 On every polynomial piece the extremes of ``theta^(p)`` sit at the piece's
 ends or at the real roots of ``theta^(p+1)`` inside it, so evaluating there
 gives the largest value over every t, not over a sample grid
-(:func:`certify`).  Used by :mod:`minjerk_cli.core.limits_qp` both to decide
+(:func:`certify`, from :func:`~minjerk_cli.core.extrema.derivative_extrema`,
+the extrema a plan's score certifies too).  Used by :mod:`minjerk_cli.core.limits_qp` both to decide
 whether the plain quintic already keeps the limits and to report the kept
 result.
 
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from minjerk_cli.core.extrema import derivative_extrema, piecewise_polynomial
 from minjerk_cli.core.limits_qp_build import QUANTITIES
 
 __all__ = ["Certificate", "certify"]
@@ -61,14 +63,6 @@ class Certificate:
         return int(j), QUANTITIES[p], float(self.ratio[p, j])
 
 
-def _extremes(piece, order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Every candidate time of an extreme of the ``order``-th derivative, and the values there."""
-    deriv = piece.derivative(order) if order else piece
-    roots = deriv.derivative(1).roots(discontinuity=False, extrapolate=False)
-    t = np.concatenate([piece.x, roots[np.isfinite(roots)]])
-    return t, deriv(t)
-
-
 def certify(spline, limits: dict) -> Certificate:
     """The exact extremes of a scipy ``BSpline`` (coefficients (n, J)) against per-joint limits.
 
@@ -89,27 +83,20 @@ def certify(spline, limits: dict) -> Certificate:
     >>> float(c.peak[1, 0]), float(c.ratio[1, 0]), float(c.time[1, 0])   # 15/8 D/T at mid-move
     (1.875, 0.9375, 0.5)
     """
-    from scipy.interpolate import BSpline, PPoly
-
-    coef = np.asarray(spline.c, dtype=float).reshape(spline.c.shape[0], -1)
-    count = coef.shape[1]
+    pp = piecewise_polynomial(spline)
+    top, t_top, bottom, t_bottom = derivative_extrema(pp.c, pp.x, rounding=0.0)
+    count = top.shape[1]
     peak, limit, ratio, when = (np.zeros((4, count)) for _ in range(4))
-    pmin, pmax = np.zeros(count), np.zeros(count)
     for j in range(count):
-        piece = PPoly.from_spline(BSpline(spline.t, coef[:, j], spline.k))
-        t, v = _extremes(piece, 0)
-        lo, hi = int(np.argmin(v)), int(np.argmax(v))
-        pmin[j], pmax[j] = v[lo], v[hi]
-        p, r, at, bound = _position_ratio(v[lo], v[hi], float(limits["position_min"][j]),
+        p, r, at, bound = _position_ratio(bottom[0, j], top[0, j], float(limits["position_min"][j]),
                                           float(limits["position_max"][j]))
-        peak[0, j], ratio[0, j], limit[0, j], when[0, j] = p, r, bound, t[lo if at < 0 else hi]
-        for order, key in enumerate(QUANTITIES[1:], start=1):
-            t, v = _extremes(piece, order)
-            k = int(np.argmax(np.abs(v)))
-            lim = float(limits[key][j])
-            peak[order, j], limit[order, j], when[order, j] = abs(v[k]), lim, t[k]
-            ratio[order, j] = abs(v[k]) / lim if np.isfinite(lim) else 0.0
-    return Certificate(peak, limit, ratio, when, pmin, pmax)
+        peak[0, j], ratio[0, j], limit[0, j], when[0, j] = p, r, bound, t_bottom[0, j] if at < 0 else t_top[0, j]
+    up = top[1:] >= -bottom[1:]
+    peak[1:], when[1:] = np.where(up, top[1:], -bottom[1:]), np.where(up, t_top[1:], t_bottom[1:])
+    limit[1:] = np.stack([np.asarray(limits[key], dtype=float) for key in QUANTITIES[1:]])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio[1:] = np.where(np.isfinite(limit[1:]), peak[1:] / limit[1:], 0.0)
+    return Certificate(peak, limit, ratio, when, bottom[0].copy(), top[0].copy())
 
 
 def _position_ratio(low: float, high: float, bound_lo: float, bound_hi: float) -> tuple[float, float, int, float]:
