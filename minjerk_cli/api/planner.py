@@ -2,7 +2,9 @@
 
 :func:`plan` validates every argument first, applies the host-resource
 policy (a problem larger than this process may allocate is refused before
-anything is allocated), runs the method and scores the result.  Writing and
+anything is allocated) and runs the method; the result's score is made when
+it is first read (``traj.score``), so a caller that wants only the samples
+does not pay for it.  Writing and
 reporting a trajectory are the serializers' work (:mod:`minjerk_cli.output`).
 No printing, no command-line imports.
 """
