@@ -84,7 +84,7 @@ def compile_package() -> str:
 
 
 def print_machine(info: dict[str, str] | None = None) -> None:
-    info = info or machine()
+    info = dict(info or machine())
     info["bytecode"] = compile_package()
     for k, v in info.items():
         print(f"- {k}: {v}")

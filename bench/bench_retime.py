@@ -232,6 +232,10 @@ def main() -> None:
     print("Command: `python " + " ".join([os.path.relpath(sys.argv[0], REPO)] + sys.argv[1:]) + "`\n")
     print_machine()
     parts = args.parts.split(",")
+    if args.reference:  # byte-compiled like the current package (print_machine), so neither recompiles per child
+        import compileall
+
+        compileall.compile_dir(str(Path(args.reference) / "minjerk_cli"), quiet=1)
     if "core" in parts:
         rows = run_core(args, None)
         reference = run_core(args, args.reference) if args.reference else None

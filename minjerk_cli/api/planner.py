@@ -245,8 +245,8 @@ def plan(knots: Knots, method: str = DEFAULT_METHOD, *, values: Any = None, conf
         Plan with the shortest duration on the h grid that meets the limits (one factor on every knot time).
     retime : {"jerk", "time", "time-jerk"}, optional
         Choose the knot times first (:func:`~minjerk_cli.api.retiming.retime`); ``weight`` is the time
-        weight of ``"time-jerk"``; ``retime_shape`` ``"free"`` (the default where the limits are kept) or
-        ``"min-jerk"`` for ``"time"``.
+        weight of ``"time-jerk"``; ``retime_shape`` ``"free"`` (the default where the limits are kept, up to
+        :data:`~minjerk_cli.api.retiming.FREE_SHAPE_MAX_KNOTS` knots) or ``"min-jerk"`` for ``"time"``.
     progress : callable, optional
         Called by methods that report progress (the network) with keywords.
     knots_file : str, optional

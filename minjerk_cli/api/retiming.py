@@ -102,7 +102,7 @@ def retime_with_info(knots: Knots, objective: str, weight: float | None, check_p
     if shape is None and knots.n_knots > FREE_SHAPE_MAX_KNOTS:
         note = (f"{knots.source}: retime: {knots.n_knots} knots are timed for the min-jerk shape; the search with "
                 f"the shape free, whose cost grows as the square of the knots, is the default up to "
-                f"{FREE_SHAPE_MAX_KNOTS} (retime_shape='free' asks for it)")
+                f"{FREE_SHAPE_MAX_KNOTS} (shape='free', --retime-shape free, asks for it)")
         return replace(shaped, notes=shaped.notes + (note,)), info
     return _shape_free(knots, check_period, info)
 

@@ -51,7 +51,7 @@ from minjerk_cli.output.tables import printable
 TRAJECTORY_FORMATS = ("csv", "ros")
 
 WaypointStatesOption = Annotated[Optional[str], typer.Option("--waypoint-states", metavar="keep|ignore", help="A ROS JointTrajectory's interior velocities/accelerations: meet them (keep; the default when every point gives them) or not (ignore).")]
-RetimeShapeOption = Annotated[Optional[str], typer.Option("--retime-shape", metavar="free|min-jerk", help="With --retime time: free (the default where the limits are kept: the shortest times any trajectory within the limits allows) or min-jerk (the shortest for the min-jerk shape).")]
+RetimeShapeOption = Annotated[Optional[str], typer.Option("--retime-shape", metavar="free|min-jerk", help="With --retime time: free (the shortest times any trajectory within the limits allows; the default where the limits are kept, up to 16 knots) or min-jerk (the shortest for the min-jerk shape; the default otherwise).")]
 JerkWeightOption = Annotated[Optional[float], typer.Option("--jerk-weight", metavar="RHO", help="With --solver torque-change: the weight rho of jerk against torque change (default 0.01; 0 only when asked: ill-posed, see docs/dynamics.md).")]
 LimitsModeOption = Annotated[Optional[str], typer.Option("--limits", metavar="keep|report-only", help="keep: plan the least jerk within the joint limits for all t (the default where the method can: quintic); report-only: plan, then report violations.")]
 RosPointsOption = Annotated[str, typer.Option("--ros-points", metavar="samples|knots", help="With --format ros: one point per sample, or one per knot with exact velocities and accelerations (a quintic-interpolating controller plays back the plan exactly).")]

@@ -42,18 +42,10 @@ class BoundaryState:
     velocity: np.ndarray
     acceleration: np.ndarray
 
-    def __post_init__(self) -> None:
-        # read-only, so whether the state is at rest is known once (a plan asks several times)
-        for name in ("velocity", "acceleration"):
-            arr = np.array(getattr(self, name), dtype=float)
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
-        object.__setattr__(self, "_rest", not (self.velocity.any() or self.acceleration.any()))
-
     @property
     def at_rest(self) -> bool:
         """True when both are zero for every joint."""
-        return self._rest
+        return not (np.any(self.velocity) or np.any(self.acceleration))
 
     @classmethod
     def rest(cls, n_joints: int) -> BoundaryState:

@@ -235,7 +235,8 @@ def _nonfinite(value: float) -> str:
 def _refuse(source: str | None, keys: list, value: float) -> NumericalError:
     where = f"{_where(keys)} is {_nonfinite(value)}"
     if any(isinstance(k, tuple) for k in keys):  # a named entry (a joint): a figure of the user's data
-        where += ", beyond double precision (values too large for their units? rescale them)"
+        where += (", not a number" if math.isnan(value) else ", beyond double precision") + \
+            " (values too large for their units? rescale them)"
     return NumericalError(f"{source}: {where}" if source else where)
 
 

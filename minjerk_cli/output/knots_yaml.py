@@ -52,13 +52,16 @@ def knots_yaml(table: Knots) -> str:
             if spec:
                 entry[name] = spec
         doc["limits"] = entry
-    if table.robot is not None:
+    if table.robot is not None and Path(table.robot.source).is_file():
         doc.update(_robot_entries(table.robot))
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
 
 
 def _robot_entries(robot: RobotModel) -> dict[str, Any]:
-    """``urdf:`` (absolute: the table may be read from anywhere) and the ``dynamics:`` the model was given."""
+    """``urdf:`` (absolute: the table is read from the output folder) and the ``dynamics:`` the model was given.
+
+    A model not read from a URDF file (built by hand) has nothing to name, and is not written.
+    """
     dynamics: dict[str, Any] = {"gravity": [float(g) for g in robot.gravity]}
     if np.any(robot.armature):
         dynamics["armature"] = {name: float(a) for name, a in zip(robot.joints, robot.armature, strict=True) if a}

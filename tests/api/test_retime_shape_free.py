@@ -89,7 +89,7 @@ def test_many_knots_are_timed_for_the_min_jerk_shape_with_a_note(monkeypatch, tm
     np.testing.assert_array_equal(table.times, shaped.times)
     assert table.notes[-1].startswith(f"{PUMA_LIMITS}: retime: {knots.n_knots} knots are timed for the min-jerk "
                                       "shape")
-    assert "retime_shape='free'" in table.notes[-1] and not shaped.notes
+    assert "shape='free', --retime-shape free, asks for it" in table.notes[-1] and not shaped.notes
     traj = mj.plan(knots, retime="time")
     assert traj.retimed.shape == "min-jerk" and traj.knots.duration == shaped.duration
     assert any("timed for the min-jerk shape" in n for n in traj.knots.notes)
