@@ -233,6 +233,10 @@ def _load_flapack():
     return module
 
 
+#: Elements up to which :func:`all_finite` makes the boolean array.
+_FINITE_SMALL = 4096
+
+
 def all_finite(a: np.ndarray) -> bool:
     """True when every element is finite: two reductions, no boolean array the size of ``a``.
 
@@ -244,6 +248,6 @@ def all_finite(a: np.ndarray) -> bool:
     >>> all_finite(np.array([1.0, -2.0])), all_finite(np.array([1.0, np.nan])), all_finite(np.array([-np.inf, 1.0]))
     (True, False, False)
     """
-    if a.size == 0:
-        return True
+    if a.size <= _FINITE_SMALL:  # a boolean array this small costs less than two reductions' calls
+        return bool(np.isfinite(a).all())
     return bool(np.isfinite(a.min()) and np.isfinite(a.max()))

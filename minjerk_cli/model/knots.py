@@ -45,7 +45,10 @@ class BoundaryState:
     @property
     def at_rest(self) -> bool:
         """True when both are zero for every joint."""
-        return not (np.any(self.velocity) or np.any(self.acceleration))
+        v, a = self.velocity, self.acceleration
+        if isinstance(v, np.ndarray) and isinstance(a, np.ndarray):  # the arrays' own methods: a plan asks often
+            return not (v.any() or a.any())
+        return not (np.any(v) or np.any(a))
 
     @classmethod
     def rest(cls, n_joints: int) -> BoundaryState:

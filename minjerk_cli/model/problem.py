@@ -22,6 +22,7 @@ table-major: column ``b J + j``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -79,7 +80,7 @@ def clean_times(times: np.ndarray, top: float | None = None, *, overwrite: bool 
     """
     if top is None:
         top = float(np.max(np.abs(times))) if times.size else 0.0
-    digits = max(0, 12 - (int(np.floor(np.log10(top))) + 1 if top > 0 else 0))
+    digits = max(0, 12 - (math.floor(math.log10(top)) + 1 if top > 0 else 0))
     if digits > 22 or not isinstance(times, np.ndarray) or times.dtype != np.float64 or times.ndim == 0:
         return np.round(times, digits)
     # np.round's own steps (multiply by 10^d, rint, divide), in place: no temporaries
