@@ -70,7 +70,7 @@ def machine() -> dict[str, str]:
     }
 
 
-def compile_package() -> str:
+def compile_package(root: Path = REPO) -> str:
     """Byte-compile ``minjerk_cli`` in place, as an installed package is (pip compiles at install).
 
     Where ``PYTHONDONTWRITEBYTECODE`` is set (this sandbox sets it) an editable checkout has no
@@ -79,7 +79,7 @@ def compile_package() -> str:
     """
     import compileall
 
-    compileall.compile_dir(str(REPO / "minjerk_cli"), quiet=1)
+    compileall.compile_dir(str(Path(root) / "minjerk_cli"), quiet=1)
     return "minjerk_cli byte-compiled in place (as pip installs it)"
 
 

@@ -38,7 +38,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO, fmt_s, median, print_machine, run_child, table  # noqa: E402
+from _common import REPO, compile_package, fmt_s, median, print_machine, run_child, table  # noqa: E402
 
 TARGETS = {("time", 8): 0.5, ("time", 20): 2.0}
 #: ``mj.retime`` targets [s] by (objective, knots), and the largest growth exponent from 50 to 500 knots.
@@ -233,9 +233,7 @@ def main() -> None:
     print_machine()
     parts = args.parts.split(",")
     if args.reference:  # byte-compiled like the current package (print_machine), so neither recompiles per child
-        import compileall
-
-        compileall.compile_dir(str(Path(args.reference) / "minjerk_cli"), quiet=1)
+        compile_package(Path(args.reference))
     if "core" in parts:
         rows = run_core(args, None)
         reference = run_core(args, args.reference) if args.reference else None

@@ -39,7 +39,7 @@ from minjerk_cli.model.score import Interval, Violation
 from minjerk_cli.model.torques import TorqueScore
 from minjerk_cli.model.trajectory import Trajectory
 
-__all__ = ["MIN_STEP_FRACTION", "STEP_RTOL", "TIMESTAMPS", "assess", "check", "Criteria", "intervals_text", "nominal_grid",
+__all__ = ["MIN_STEP_FRACTION", "STEP_RTOL", "TIMESTAMPS", "assess", "check", "check_timestamps", "Criteria", "intervals_text", "nominal_grid",
            "nominal_times", "sample_period", "time_grid", "trajectory_columns"]
 
 #: How far the first and the last time of a CSV with unequal steps may be from 0 and from the
@@ -159,9 +159,7 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
         report has the same fields and figures; its diagnostics hold the
         ``time_grid`` (:meth:`TimeSteps.to_dict` and how the times were taken).
     """
-    if timestamps not in TIMESTAMPS:
-        raise InputError(f"timestamps: expected one of {', '.join(TIMESTAMPS)}, got {timestamps!r}",
-                         keyword="timestamps")
+    check_timestamps(timestamps)
     grid = time_grid(times, source, as_written=timestamps == "as-written")
     entry = {**grid.to_dict(), "timestamps": timestamps}
     if grid.uniform:
@@ -172,6 +170,13 @@ def assess(times: np.ndarray, values: np.ndarray, columns: tuple[str, ...], knot
                                joint_limits=joint_limits)
     h, end = nominal_grid(times, source, "score")
     return _assess_uniform(values, columns, knots_path, source, h, end, entry, urdf=urdf, joint_limits=joint_limits)
+
+
+def check_timestamps(timestamps: str) -> None:
+    """Refuse a ``timestamps`` that is not one of :data:`TIMESTAMPS`."""
+    if timestamps not in TIMESTAMPS:
+        raise InputError(f"timestamps: expected one of {', '.join(TIMESTAMPS)}, got {timestamps!r}",
+                         keyword="timestamps")
 
 
 def nominal_grid(times: np.ndarray, source: str, what: str = "use") -> tuple[float, float]:

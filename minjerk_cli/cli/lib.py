@@ -20,7 +20,7 @@ __all__ = ["WHERE"]
 #: name -> the module that defines it.
 WHERE: dict[str, str] = {
     **dict.fromkeys(("COST_KINDS", "Criteria", "assess", "check", "intervals_text", "nominal_times", "sample_period",
-                     "TIMESTAMPS", "trajectory_columns"), "minjerk_cli.api.assess"),
+                     "check_timestamps", "trajectory_columns"), "minjerk_cli.api.assess"),
     "compare": "minjerk_cli.api.compare",
     **dict.fromkeys(("SweepResult", "parse_range", "sweep"), "minjerk_cli.api.sweep"),
     **dict.fromkeys(("expand_inputs", "plan_file", "plan_many"), "minjerk_cli.batch"),

@@ -26,9 +26,7 @@ def resample_command(
     """Resample a trajectory with a C4 quintic spline through its samples (method on stderr)."""
     import numpy as np
 
-    if timestamps not in lib.TIMESTAMPS:
-        raise InputError(f"timestamps: expected one of {', '.join(lib.TIMESTAMPS)}, got {timestamps!r}",
-                         keyword="timestamps")
+    lib.check_timestamps(timestamps)
     times, values, columns, source = read_trajectory_input(trajectory)
     if timestamps == "nominal":
         times = lib.nominal_times(times, source, "resample")

@@ -64,6 +64,8 @@ def jerk_gram() -> np.ndarray:
 
 #: The power of a piece's duration d in each entry of its form, plus 5: entry (m, n) scales as d^(e_m + e_n - 5).
 _FORM_POWER = np.add.outer([0, 1, 2, 0, 1, 2], [0, 1, 2, 0, 1, 2])
+#: The power of the piece's duration each Hermite state (p0, v0, a0, p1, v1, a1) carries on the unit interval.
+_HERMITE_POWER = np.diagonal(_FORM_POWER) / 2.0
 
 
 def _piece_forms(durations: np.ndarray) -> np.ndarray:
@@ -228,9 +230,6 @@ def piece_coefficients(times: np.ndarray, states: np.ndarray) -> np.ndarray:
     local *= (d[:, None] ** -np.arange(5.0, -1.0, -1.0))[:, :, None]
     return np.ascontiguousarray(local.transpose(1, 0, 2))
 
-
-#: The power of the piece's duration each Hermite state (p0, v0, a0, p1, v1, a1) carries on the unit interval.
-_HERMITE_POWER = np.array([0.0, 1.0, 2.0, 0.0, 1.0, 2.0])
 
 
 @cache
