@@ -94,7 +94,8 @@ class OutputFolder:
     -----
     *Enter* takes an exclusive ``flock`` on ``<parent>/.<name>.lock``,
     deletes what killed runs left (staging folders ``.<name>.staging-<pid>-<random>``
-    and ``atomic_open`` temporaries ``.<file>.<random>.tmp`` in the target)
+    that hold minjerk's mark, or are empty, or hold only a mark cut short; and
+    ``atomic_open`` temporaries ``.<file>.<random>.tmp`` in the target)
     and creates a fresh staging folder.  Writers write the paths
     :meth:`path` gives (or plain files directly in :attr:`staging`).
 
@@ -195,10 +196,12 @@ class OutputFolder:
                 made = tempfile.mkdtemp(prefix=f".{self._name}.staging-{os.getpid()}-", dir=self._home)
                 # the mark that lets a later run tell a killed run's staging from a folder of the user's
                 (Path(made) / STAGING_MARK).write_bytes(STAGING_SIGNATURE)
-            except OSError as exc:
+            except BaseException as exc:  # an OSError, or Ctrl-C before the mark is whole
                 if made is not None:
-                    shutil.rmtree(made, ignore_errors=True)  # ours, and unmarked: no later run would remove it
-                raise OutputError.from_os(self.target, exc, "cannot create a staging folder") from exc
+                    shutil.rmtree(made, ignore_errors=True)  # ours, and not marked: no later run could tell
+                if isinstance(exc, OSError):
+                    raise OutputError.from_os(self.target, exc, "cannot create a staging folder") from exc
+                raise
             self._staging = self._staging_name = self._home / os.path.basename(made)
         except BaseException:
             self._unlock()
@@ -304,7 +307,7 @@ class OutputFolder:
                 m = stale.match(e.name)
                 if not (m and e.is_dir(follow_symlinks=False) and (self._locked or not pid_alive(int(m["pid"])))):
                     continue
-                if _is_staging(e.path):
+                if _is_staging(e.path) or _half_marked(e.path):
                     shutil.rmtree(e.path, ignore_errors=True)
                 else:
                     # a run killed before it marked its staging folder left it empty; only an empty one goes
@@ -357,16 +360,31 @@ STAGING_MARK = ".minjerk-staging"
 STAGING_SIGNATURE = b"minjerk staging folder\n"
 
 
-def _is_staging(path: str) -> bool:
-    """Whether ``path`` is a staging folder minjerk made (it holds the regular mark file minjerk wrote)."""
+def _mark(path: str) -> bytes | None:
+    """The bytes of ``path``'s regular mark file (at most one more than the signature), or None."""
     mark = os.path.join(path, STAGING_MARK)
     try:
         if not stat.S_ISREG(os.lstat(mark).st_mode):
-            return False
+            return None
         with open(mark, "rb") as fh:
-            return fh.read(len(STAGING_SIGNATURE) + 1) == STAGING_SIGNATURE
+            return fh.read(len(STAGING_SIGNATURE) + 1)
+    except OSError:
+        return None
+
+
+def _is_staging(path: str) -> bool:
+    """Whether ``path`` is a staging folder minjerk made (it holds the regular mark file minjerk wrote)."""
+    return _mark(path) == STAGING_SIGNATURE
+
+
+def _half_marked(path: str) -> bool:
+    """Whether ``path`` holds nothing but a mark file cut short (a run killed while writing it)."""
+    mark = _mark(path)
+    try:
+        alone = [e.name for e in os.scandir(path)] == [STAGING_MARK]
     except OSError:
         return False
+    return alone and mark is not None and STAGING_SIGNATURE.startswith(mark)
 
 
 def _is_regular(path: Path) -> bool:

@@ -569,6 +569,16 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     (unmarked / "thesis.tex").write_text("mine")
     killed_early = tmp_path / ".puma.staging-999999997-abcdefgh"  # killed before its mark: empty
     killed_early.mkdir()
+    killed_marking = tmp_path / ".puma.staging-999999996-abcdefgh"  # killed while writing its mark
+    killed_marking.mkdir()
+    (killed_marking / STAGING_MARK).write_bytes(STAGING_SIGNATURE[:5])
+    half_and_mine = tmp_path / ".puma.staging-999999995-abcdefgh"  # a cut-short mark beside a user's file
+    half_and_mine.mkdir()
+    (half_and_mine / STAGING_MARK).write_bytes(b"")
+    (half_and_mine / "notes.txt").write_text("mine")
+    not_ours = tmp_path / ".puma.staging-999999994-abcdefgh"  # a mark file minjerk did not write
+    not_ours.mkdir()
+    (not_ours / STAGING_MARK).write_bytes(b"something else")
     (tmp_path / ".puma.lock").write_bytes(SIGNATURE)  # a killed run's lock
     (target / ".trajectory.csv.k3j_x9z0.tmp").write_text("half")
     (target / ".notes").write_text("mine")
@@ -578,6 +588,8 @@ def test_leftovers_of_killed_runs_are_removed(tmp_path):
     assert not stale.exists() and not (target / ".trajectory.csv.k3j_x9z0.tmp").exists()
     assert (target / ".notes").exists() and other.exists()
     assert (unmarked / "thesis.tex").read_text() == "mine" and not killed_early.exists()
+    assert not killed_marking.exists()
+    assert (half_and_mine / "notes.txt").read_text() == "mine" and (not_ours / STAGING_MARK).exists()
     assert not (tmp_path / ".puma.lock").exists()
 
 
