@@ -145,27 +145,34 @@ def variants(metrics, result, repeats: int) -> None:
     """score_samples under other sweep settings, each round timing every setting once, in turn."""
     import time
 
-    default = {"TILE_ELEMENTS": metrics.TILE_ELEMENTS, "LANE_WIDTH": metrics.LANE_WIDTH, "ALIGN": metrics.ALIGN}
+    from minjerk_cli.core import sweep
+
+    default = {"TILE_ELEMENTS": sweep.TILE_ELEMENTS, "LANE_WIDTH": sweep.LANE_WIDTH, "ALIGN": sweep.ALIGN,
+               "SWEEP_THREADS": sweep.SWEEP_THREADS}
     settings = [
         ("the defaults", {}),
+        ("one thread (SWEEP_THREADS = 1)", {"SWEEP_THREADS": 1}),
+        ("one thread, tiles of 32,768 values (0.4.1)", {"SWEEP_THREADS": 1, "TILE_ELEMENTS": 1 << 15}),
         ("outputs not aligned to cache lines (ALIGN = 8)", {"ALIGN": 8}),
         ("lanes 1,024 wide", {"LANE_WIDTH": 1024}),
-        ("tiles of 16,384 values", {"TILE_ELEMENTS": 1 << 14}),
+        ("tiles of 32,768 values", {"TILE_ELEMENTS": 1 << 15}),
         ("tiles of 65,536 values", {"TILE_ELEMENTS": 1 << 16}),
+        ("tiles of 262,144 values", {"TILE_ELEMENTS": 1 << 18}),
+        ("two threads at most", {"SWEEP_THREADS": 2}),
     ]
     times = {name: [] for name, _ in settings}
     try:
         for rnd in range(repeats + 1):
             for name, change in settings:
                 for key, value in {**default, **change}.items():
-                    setattr(metrics, key, value)
+                    setattr(sweep, key, value)
                 t0 = time.perf_counter()
                 metrics.score_samples(result.problem, result.samples)
                 if rnd:  # the first round warms every setting up
                     times[name].append(time.perf_counter() - t0)
     finally:
         for key, value in default.items():
-            setattr(metrics, key, value)
+            setattr(sweep, key, value)
     base = times["the defaults"]
     rows = [[name, fmt_s(median(t)), f"{median([a / b for a, b in zip(t, base, strict=True)]):.2f}"]
             for name, t in times.items()]

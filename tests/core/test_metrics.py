@@ -11,7 +11,7 @@ from scipy.integrate import simpson
 from scipy.interpolate import make_interp_spline
 
 import minjerk_cli as mj
-from minjerk_cli.core import metrics
+from minjerk_cli.core import metrics, sweep
 from minjerk_cli.core.quadrature import continuous_cost
 from minjerk_cli.io.config import defaults
 from minjerk_cli.io.knot_file import load_knots
@@ -291,12 +291,12 @@ def test_differences_are_the_exact_differences_of_the_stored_samples():
 def test_sweep_work_arrays_start_on_cache_lines():
     for shape in [(7,), (5, 3), (1000, 6)]:
         for _ in range(5):
-            a = metrics._aligned_empty(shape, np.float64)
-            assert a.shape == shape and a.flags.c_contiguous and a.ctypes.data % metrics.ALIGN == 0
+            a = sweep._aligned_empty(shape, np.float64)
+            assert a.shape == shape and a.flags.c_contiguous and a.ctypes.data % sweep.ALIGN == 0
     for count, width in [(1, 6), (5381, 6), (3, 1), (17, 5), (256, 700)]:
-        rows = metrics._aligned_count(count, width, 8)
-        assert rows >= count and rows * width * 8 % metrics.ALIGN == 0
-        assert rows - count < metrics.ALIGN
+        rows = sweep._aligned_count(count, width, 8)
+        assert rows >= count and rows * width * 8 % sweep.ALIGN == 0
+        assert rows - count < sweep.ALIGN
 
 
 def test_score_needs_no_grid_of_times_and_derivatives_wait_until_asked():
@@ -374,3 +374,50 @@ def test_writing_makes_the_derivatives_only_for_the_files_that_hold_them(tmp_pat
     mj.write(traj, tmp_path / "b", plots=False, derivatives=True)
     assert traj.known_derivatives is not None
     assert "j1_velocity" in (tmp_path / "b" / "trajectory.csv").read_text().splitlines()[0]
+
+
+SCORE_FIGURES = ("cost", "cost_controller", "peak_jerk_controller", "zigzag_max", "position_min", "position_max")
+
+
+@pytest.mark.parametrize("n1, k, rest, threads", [
+    (40_003, 6, True, 2), (20_001, 1, False, 3), (1_001, 900, True, 2), (300, 700, False, 3), (9_001, 7, True, 4),
+])
+def test_threads_give_the_figures_of_one_thread_bit_for_bit(monkeypatch, n1, k, rest, threads):
+    """The sweep split over threads: each tile writes its own partial results, so nothing moves by rounding."""
+    h = 0.001
+    samples = sweep_case(n1, k, 11 + k, 1e-9)
+    table = make_problem([0, n1 - 1], samples[[0, -1]], h=h)
+    if not rest:
+        table = Problem.from_knots(dataclasses.replace(table.knots, start={"velocity": [1.0] * k}))
+    monkeypatch.setattr(sweep, "TILE_ELEMENTS", 1 << 12)  # many tiles, and column blocks at 700 and 900 joints
+    monkeypatch.setattr(sweep, "TILES_PER_THREAD", 1)
+    monkeypatch.setattr(sweep, "SWEEP_THREADS", 1)
+    one, one_d = metrics.score_samples(table, samples), metrics.differences(samples, h)
+    monkeypatch.setattr(sweep, "SWEEP_THREADS", threads)
+    monkeypatch.setattr(sweep, "_usable_cpus", lambda: threads)
+    assert sweep._threads(threads) == threads
+    many, many_d = metrics.score_samples(table, samples), metrics.differences(samples, h)
+    for name in SCORE_FIGURES:
+        np.testing.assert_array_equal(getattr(many, name), getattr(one, name), err_msg=name)
+    for name in one.peak:
+        np.testing.assert_array_equal(many.peak[name], one.peak[name], err_msg=name)
+        np.testing.assert_array_equal(many.peak_time[name], one.peak_time[name], err_msg=name)
+        np.testing.assert_array_equal(many_d[name], one_d[name], err_msg=name)
+
+
+def test_threaded_sweep_keeps_the_callers_error_state(monkeypatch):
+    """Overflow in a worker thread is as silent as in the caller's (numpy's error state is per thread)."""
+    import warnings
+
+    monkeypatch.setattr(sweep, "TILE_ELEMENTS", 1 << 12)
+    monkeypatch.setattr(sweep, "TILES_PER_THREAD", 1)
+    monkeypatch.setattr(sweep, "_usable_cpus", lambda: 2)
+    samples = sweep_case(20_001, 6, 3, 1e-9) * 1e200  # third differences overflow when squared
+    samples[[0, -1]] = 0.0  # on the knots: finite knot errors
+    table = make_problem([0, 20_000], np.zeros((2, 6)), h=0.001)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = metrics.score_samples(table, samples)
+    assert np.isinf(s.cost_controller).all()
+    with pytest.warns(RuntimeWarning, match="overflow"), np.errstate(over="warn"):
+        sweep.Scan(samples, 0.001)
