@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["address_space_room", "available_memory", "WORKING_ARRAYS"]
+__all__ = ["address_space_room", "available_memory", "usable_cpus", "WORKING_ARRAYS"]
 
 #: How many (N+1) x K float64 arrays a plan may hold at once (trajectory,
 #: derivatives, metrics and CSV formatting), used to refuse oversize problems
 #: before allocating anything.  Measured peak: about 7 (3.37 GiB for
 #: `plan --solver exact` at 10^7 x 6, docs/performance.md); 10 leaves a margin.
 WORKING_ARRAYS = 10
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on: its affinity mask where the system has one, else the CPU count."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _meminfo_available() -> int | None:

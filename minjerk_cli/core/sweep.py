@@ -10,13 +10,13 @@ results, so the figures do not depend on the thread count.
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from minjerk_cli.core.violations import column_peaks
 from minjerk_cli.model.score import DERIVATIVES
+from minjerk_cli.resources import usable_cpus
 
 __all__ = ["ALIGN", "FIGURES", "LANE_WIDTH", "SWEEP_THREADS", "TILES_PER_THREAD", "TILE_ELEMENTS", "Scan", "differences"]
 
@@ -88,14 +88,9 @@ def _ceil_div(a: int, b: int) -> int:
     return -(-a // b)
 
 
-def _usable_cpus() -> int:
-    """The CPUs this process may run on (its affinity mask where the system has one)."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 def _threads(tiles: int) -> int:
     """Threads for a sweep of ``tiles`` tiles: at most :data:`SWEEP_THREADS` and the usable CPUs."""
-    return max(1, min(SWEEP_THREADS, _usable_cpus(), tiles // TILES_PER_THREAD))
+    return max(1, min(SWEEP_THREADS, usable_cpus(), tiles // TILES_PER_THREAD))
 
 
 def _tile_spans(r0: int, r1: int, n: int, d3_range: tuple[int, int],

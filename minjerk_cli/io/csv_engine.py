@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import sys
 
-from minjerk_cli.resources import address_space_room
+from minjerk_cli.resources import address_space_room, usable_cpus
 
 __all__ = ["ENGINE", "engine", "polars_or_none"]
 
@@ -34,7 +34,7 @@ def _engine_threads(polars=None) -> int:
     try:
         return max(1, int(os.environ.get("POLARS_MAX_THREADS", "")))
     except ValueError:
-        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        return usable_cpus()
 
 
 def polars_or_none(need: int = 0):

@@ -394,7 +394,7 @@ def test_threads_give_the_figures_of_one_thread_bit_for_bit(monkeypatch, n1, k, 
     monkeypatch.setattr(sweep, "SWEEP_THREADS", 1)
     one, one_d = metrics.score_samples(table, samples), metrics.differences(samples, h)
     monkeypatch.setattr(sweep, "SWEEP_THREADS", threads)
-    monkeypatch.setattr(sweep, "_usable_cpus", lambda: threads)
+    monkeypatch.setattr(sweep, "usable_cpus", lambda: threads)
     assert sweep._threads(threads) == threads
     many, many_d = metrics.score_samples(table, samples), metrics.differences(samples, h)
     for name in SCORE_FIGURES:
@@ -411,7 +411,7 @@ def test_threaded_sweep_keeps_the_callers_error_state(monkeypatch):
 
     monkeypatch.setattr(sweep, "TILE_ELEMENTS", 1 << 12)
     monkeypatch.setattr(sweep, "TILES_PER_THREAD", 1)
-    monkeypatch.setattr(sweep, "_usable_cpus", lambda: 2)
+    monkeypatch.setattr(sweep, "usable_cpus", lambda: 2)
     samples = sweep_case(20_001, 6, 3, 1e-9) * 1e200  # third differences overflow when squared
     samples[[0, -1]] = 0.0  # on the knots: finite knot errors
     table = make_problem([0, 20_000], np.zeros((2, 6)), h=0.001)

@@ -194,9 +194,10 @@ def imports(path: Path) -> list[tuple[str, int, bool]]:
 
 def test_plots_modules_import_no_project_module_but_files_and_errors():
     """The canvas imports no other module of the package; no module imports a project module but the
-    package's own, ``output.files`` and ``errors``; inside functions only matplotlib and PIL are imported."""
+    package's own, ``output.files``, ``errors`` and ``resources``; inside functions only matplotlib and PIL
+    are imported."""
     package = Path(P.__file__).parent
-    project = {"minjerk_cli.output.files", "minjerk_cli.errors"}
+    project = {"minjerk_cli.output.files", "minjerk_cli.errors", "minjerk_cli.resources"}
     for path in sorted(package.glob("*.py")):
         for mod, line, inside_function in imports(path):
             where = f"{path.name}:{line} imports {mod}"

@@ -23,6 +23,7 @@ points per line by a per-bucket min/max rule that keeps every peak.
 from __future__ import annotations
 
 import gc
+import io
 import math
 import re
 import textwrap
@@ -52,9 +53,11 @@ __all__ = [
     "_new_figure",
     "_offset",
     "_plain",
+    "_png",
     "_sample_index",
     "_wrap",
     "_write",
+    "_write_png",
     "_ylim",
     "decimate",
     "decimate_index",
@@ -175,7 +178,12 @@ def _offset(ax, dx_pt: float, dy_pt: float):
 
 
 def _write(fig, path: Path, *, drawn: bool = False) -> Path:
-    """Render ``fig`` (unless ``drawn``) and write its pixels as a PNG, atomically.
+    """Render ``fig`` (unless ``drawn``) and write its pixels as a PNG, atomically (see :func:`_png`)."""
+    return _write_png(path, _png(fig, drawn=drawn))
+
+
+def _png(fig, *, drawn: bool = False) -> bytes:
+    """Render ``fig`` (unless ``drawn``) and encode its pixels as PNG bytes.
 
     The pixels are encoded straight from the Agg buffer instead of through
     ``print_png``, which would render the whole figure again (undoing the
@@ -193,9 +201,16 @@ def _write(fig, path: Path, *, drawn: bool = False) -> Path:
     rgba = np.asarray(canvas.buffer_rgba())
     image = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1).convert("RGB")
     image = image.quantize(256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    image.save(out, format="png", compress_level=1, dpi=(DPI, DPI))
+    return out.getvalue()
+
+
+def _write_png(path: Path, data: bytes) -> Path:
+    """Write PNG bytes to ``path`` atomically; returns ``path``."""
     with atomic_open(path, "wb") as fh:
-        image.save(fh, format="png", compress_level=1, dpi=(DPI, DPI))
-    return path
+        fh.write(data)
+    return Path(path)
 
 
 # ---------------------------------------------------------------------------

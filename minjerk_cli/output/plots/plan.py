@@ -41,12 +41,15 @@ from minjerk_cli.output.plots._canvas import (
     _new_figure,
     _offset,
     _plain,
+    _png,
     _sample_index,
     _wrap,
     _write,
+    _write_png,
     _ylim,
     safe_name,
 )
+from minjerk_cli.output.plots._beside import beside
 
 __all__ = ["plot_plan"]
 
@@ -517,8 +520,9 @@ def plot_plan(outdir: Path, *, times, positions, derivatives, knot_times, knot_v
     data = _PlanData(times=times, positions=positions, derivatives=derivatives, knot_times=knot_times,
                      knot_values=knot_values, joints=joints, units=units, title=title, limits=limits,
                      violations=violations, unconverged=unconverged, knot_targets=knot_targets)
-    written: list[Path] = []
-    with rc:
+
+    def joints_here() -> list[Path]:
+        written: list[Path] = []
         figure = _JointFigure(data, Figure, Canvas)
         for j, name in enumerate(data.joints):
             stem = safe_name(name)
@@ -526,7 +530,10 @@ def plot_plan(outdir: Path, *, times, positions, derivatives, knot_times, knot_v
             if path in written:  # two names that sanitise alike ("a/b", "a b") keep their own files
                 path = outdir / f"joint_{stem}_{j + 1}.png"
             written.append(_write(figure.render(j), path, drawn=True))
-        written.append(_write(_overview_figure(data, Figure, Canvas), outdir / "overview.png"))
-    return written
+        return written
 
+    def overview() -> list[tuple[Path, bytes]]:
+        return [(outdir / "overview.png", _png(_overview_figure(data, Figure, Canvas)))]
 
+    with rc:  # the overview beside the joint figures: in a child process where there is a second CPU
+        return beside(overview, joints_here, _write_png)
