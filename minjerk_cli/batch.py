@@ -32,6 +32,7 @@ from minjerk_cli.io.units import si_scale
 from minjerk_cli.messages import clip
 from minjerk_cli.model.trajectory import Trajectory
 from minjerk_cli.output.folder import check_target, child_folder, safe_folder_name
+from minjerk_cli.output.plots import draw_beside
 from minjerk_cli.output.writer import write
 
 __all__ = ["KNOT_SUFFIXES", "Outcome", "WorkerDied", "batch_folders", "expand_inputs", "plan_file", "plan_many"]
@@ -187,8 +188,12 @@ def _sigmask(how: int) -> None:
 
 
 def _worker_init(pids=None) -> None:
-    """A pool worker ignores Ctrl-C between members (an idle worker must not die with a traceback)."""
+    """A pool worker ignores Ctrl-C between members (an idle worker must not die with a traceback).
+
+    Its plots are drawn in the worker alone: the workers already share out the CPUs.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    draw_beside(False)
     _sigmask(signal.SIG_UNBLOCK)
     if pids is not None:
         pids.put(os.getpid())  # so that the batch can pass a Ctrl-C on to every worker

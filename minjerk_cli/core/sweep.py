@@ -194,8 +194,10 @@ class Scan:
     def __init__(self, samples: np.ndarray, h: float, *, rest: bool = True,
                  derivatives: dict[str, np.ndarray] | None = None, figures: bool = True):
         n1, k = samples.shape
+        if samples.dtype.kind != "f":  # integers would wrap (unsigned) or refuse (bool) to subtract
+            samples = samples.astype(np.float64)
         self.samples, self.h, self.k = samples, h, k
-        dtype = samples.dtype if samples.dtype.kind == "f" else np.dtype(np.float64)
+        dtype = samples.dtype
         names = tuple(name for name, _ in DERIVATIVES)
         keep = not figures
         local = derivatives is None and figures
@@ -239,10 +241,11 @@ class Scan:
             return self._sweep(items)
         bounds = np.linspace(0, len(items), threads + 1).astype(int)
         runs = [items[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-        err = np.geterr()  # numpy's error state is per thread: the workers take the caller's
+        # numpy's error state (and its callback) is per thread: the workers take the caller's
+        err, call = np.geterr(), np.geterrcall()
 
         def run(part):
-            with np.errstate(**err):
+            with np.errstate(call=call, **err):
                 return self._sweep(part)
 
         with ThreadPoolExecutor(threads - 1, thread_name_prefix="minjerk-sweep") as pool:

@@ -421,3 +421,24 @@ def test_threaded_sweep_keeps_the_callers_error_state(monkeypatch):
     assert np.isinf(s.cost_controller).all()
     with pytest.warns(RuntimeWarning, match="overflow"), np.errstate(over="warn"):
         sweep.Scan(samples, 0.001)
+
+
+def test_threaded_sweep_calls_the_callers_error_callback(monkeypatch):
+    monkeypatch.setattr(sweep, "TILE_ELEMENTS", 1 << 12)
+    monkeypatch.setattr(sweep, "TILES_PER_THREAD", 1)
+    monkeypatch.setattr(sweep, "usable_cpus", lambda: 2)
+    samples = sweep_case(20_001, 6, 3, 1e-9) * 1e200
+    seen = []
+    with np.errstate(over="call", call=lambda kind, flag: seen.append(kind)):
+        sweep.Scan(samples, 0.001)
+    assert seen and set(seen) == {"overflow"}
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.int64, np.bool_])
+def test_integer_samples_are_scored_as_the_numbers_they_are(dtype):
+    samples = (np.arange(40)[:, None] % 2 == 0).astype(dtype) if dtype is np.bool_ else \
+        np.arange(40, dtype=dtype)[:, None] * np.array([1, 2], dtype=dtype)
+    got = metrics.differences(samples, 1.0)
+    want = metrics.differences(samples.astype(float), 1.0)
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)

@@ -10,7 +10,9 @@ One module per figure, all drawn on one shared canvas:
 * :mod:`.torques`: the joint torques against the effort limits (a plan with
   a dynamics model);
 * :mod:`._canvas`: what they share (lazy matplotlib, rc settings, labels,
-  decimation, axis limits, atomic PNG writing).
+  decimation, axis limits, atomic PNG writing);
+* :mod:`._beside`: figures drawn in a forked child while this process draws
+  others (:func:`draw_beside` turns it off).
 
 matplotlib is imported on first use only, inside the plotting functions, so
 importing this package (and any run without plots) never pays for it.  Plots
@@ -34,6 +36,7 @@ from minjerk_cli.output.plots._canvas import (
     decimate_index,
     safe_name,
 )
+from minjerk_cli.output.plots._beside import draw_beside
 from minjerk_cli.output.plots.compare import COMPARE_MAX_ROWS, plot_compare
 from minjerk_cli.output.plots.energy import plot_energy
 from minjerk_cli.output.plots.plan import plot_plan
@@ -49,6 +52,7 @@ __all__ = [
     "ZERO_ATOL",
     "decimate",
     "decimate_index",
+    "draw_beside",
     "plot_compare",
     "plot_energy",
     "plot_plan",
