@@ -18,7 +18,7 @@ Cases
 
 Usage::
 
-    python bench/bench_plots.py [--repeat 3] [--cli-repeats 5] [--keep DIR]
+    python bench/bench_plots.py [--repeat 3] [--cli-repeats 5] [--keep DIR] [--reference DIR]
     python bench/bench_plots.py --cases import --repeat 1     (quick: the CLI ratio and one case)
 """
 
@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -34,7 +35,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _common import REPO, fmt_s, median, minjerk_exe, print_machine, run_child, table  # noqa: E402
+from _common import REPO, compile_package, fmt_s, median, minjerk_exe, print_machine, run_child, table  # noqa: E402
 
 PUMA_KNOTS = [[10, 15, 45, 5, 10, 6], [60, 25, 180, 20, 30, 40], [75, 30, 200, 60, -40, 80],
               [130, -45, 120, 110, -60, 70], [110, -55, 15, 20, 10, -10], [100, -70, -10, 60, 50, 10],
@@ -134,32 +135,49 @@ def child(case: str, outdir: Path, warm: int) -> None:
     print(json.dumps({"fresh": walls[0], "fresh_cpu": cpus[0], "warm": walls[1:], "warm_cpu": cpus[1:]}))
 
 
-def cli_ratio(repeat: int, outdir: Path) -> tuple[list, str]:
-    """Median wall of ``minjerk plan`` with and without plots, or why it could not run."""
+def cli_ratio(repeat: int, outdir: Path, reference: Path | None = None) -> tuple[list, str]:
+    """Median wall of ``minjerk plan`` with and without plots, or why it could not run.
+
+    With ``reference`` (a folder holding another ``minjerk_cli``), the same two
+    commands also run with that package first on the path, in the same rounds.
+    """
     try:
         exe = minjerk_exe()
     except SystemExit as exc:
         return [], str(exc)
     knots = REPO / "sample_knots" / "puma560.yaml"
-    walls: dict[str, list[float]] = {"--no-plots": [], "--plots": []}
-    cpus: dict[str, list[float]] = {"--no-plots": [], "--plots": []}
-    for flag in walls:  # warm-up: page cache, bytecode, matplotlib's font cache
-        run_child([exe, "plan", str(knots), "-q", "--out", str(outdir / "cli"), flag], timeout=120)
+    envs = {"": None}
+    if reference is not None:
+        compile_package(reference)
+        envs["reference "] = {**os.environ, "PYTHONPATH": str(reference)}
+    runs = [(who, flag) for who in envs for flag in ("--no-plots", "--plots")]
+    walls: dict[tuple, list[float]] = {run: [] for run in runs}
+    cpus: dict[tuple, list[float]] = {run: [] for run in runs}
+    for who, flag in runs:  # warm-up: page cache, bytecode, matplotlib's font cache
+        run_child([exe, "plan", str(knots), "-q", "--out", str(outdir / "cli"), flag], timeout=120, env=envs[who])
     for _ in range(repeat):
-        for flag in walls:  # interleaved, so a change in machine load hits both alike
-            run = run_child([exe, "plan", str(knots), "-q", "--out", str(outdir / "cli"), flag], timeout=120)
+        for who, flag in runs:  # interleaved, so a change in machine load hits all alike
+            run = run_child([exe, "plan", str(knots), "-q", "--out", str(outdir / "cli"), flag], timeout=120,
+                            env=envs[who])
             if run.returncode != 0:
                 last = (run.stderr.strip().splitlines() or ["no output"])[-1]
                 return [], f"`minjerk plan` failed (exit {run.returncode}): {last}"
-            walls[flag].append(run.wall)
-            cpus[flag].append(run.cpu)
-    w0, w1 = median(walls["--no-plots"]), median(walls["--plots"])
-    c0, c1 = median(cpus["--no-plots"]), median(cpus["--plots"])
-    ratio = median([b / a for a, b in zip(walls["--no-plots"], walls["--plots"], strict=True)])
-    verdict = "met" if ratio <= TARGET_CLI else "NOT met"
-    return [["minjerk plan puma560.yaml --no-plots", fmt_s(w0), fmt_s(c0), "-", "-"],
-            ["minjerk plan puma560.yaml --plots", fmt_s(w1), fmt_s(c1),
-             f"{ratio:.2f}x (target <= {TARGET_CLI:g}x: {verdict})", f"{c1 / c0:.2f}x"]], ""
+            walls[who, flag].append(run.wall)
+            cpus[who, flag].append(run.cpu)
+    rows = []
+    for who in envs:
+        w0, w1 = median(walls[who, "--no-plots"]), median(walls[who, "--plots"])
+        c0, c1 = median(cpus[who, "--no-plots"]), median(cpus[who, "--plots"])
+        ratio = median([b / a for a, b in zip(walls[who, "--no-plots"], walls[who, "--plots"], strict=True)])
+        verdict = "met" if ratio <= TARGET_CLI else "NOT met"
+        rows += [[f"{who}minjerk plan puma560.yaml --no-plots", fmt_s(w0), fmt_s(c0), "-", "-"],
+                 [f"{who}minjerk plan puma560.yaml --plots", fmt_s(w1), fmt_s(c1),
+                  f"{ratio:.2f}x (target <= {TARGET_CLI:g}x: {verdict})", f"{c1 / c0:.2f}x"]]
+    if reference is not None:
+        for flag in ("--no-plots", "--plots"):
+            paired = median([a / b for a, b in zip(walls["", flag], walls["reference ", flag], strict=True)])
+            rows.append([f"this package / reference, {flag}", "-", "-", f"{paired:.2f}x (median of rounds)", "-"])
+    return rows, ""
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -170,6 +188,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), help="cases to run")
     parser.add_argument("--no-cli", action="store_true", help="skip the minjerk plan comparison")
     parser.add_argument("--cli-repeats", type=int, default=5, help="rounds of the CLI comparison (median)")
+    parser.add_argument("--reference", type=Path, help="a folder holding another minjerk_cli: the CLI comparison "
+                                                       "runs it too, in the same rounds")
     parser.add_argument("--child", nargs=2, metavar=("CASE", "OUTDIR"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -199,7 +219,7 @@ def main(argv: list[str] | None = None) -> None:
         print(table(["case", "fresh process, wall (incl. import)", "CPU", "warm, wall", "CPU"], rows))
         if args.no_cli:
             return
-        cli_rows, why = cli_ratio(args.cli_repeats, root)
+        cli_rows, why = cli_ratio(args.cli_repeats, root, args.reference)
         print()
         if cli_rows:
             print(table(["command", "wall (median)", "CPU (median)", "wall ratio (median of rounds)", "CPU ratio"],
