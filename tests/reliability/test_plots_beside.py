@@ -12,11 +12,28 @@ import signal
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
-from test_plots import JOINTS, puma
 
 from minjerk_cli.output.plots import _beside, plot_plan
 from minjerk_cli.output.plots._canvas import _write_png
+from minjerk_cli.splines.quintic import QuinticSpline
+
+JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
+PUMA_KNOTS = np.array([[10, 15, 45, 5, 10, 6], [60, 25, 180, 20, 30, 40], [75, 30, 200, 60, -40, 80],
+                       [130, -45, 120, 110, -60, 70], [110, -55, 15, 20, 10, -10], [100, -70, -10, 60, 50, 10],
+                       [-10, -10, 100, -100, -40, 30], [-50, 10, 50, -30, 10, 20]], dtype=float)
+
+
+def puma(samples: int) -> dict:
+    """The quintic spline through the PUMA 560 knots of Simon (1993), Table 1, and its derivatives."""
+    times = np.linspace(0.0, 35.0, samples)
+    knot_times = np.arange(8) * 5.0
+    spline = QuinticSpline(knot_times, PUMA_KNOTS)
+    return {"times": times, "positions": spline(times),
+            "derivatives": {q: spline(times, k) for k, q in enumerate(("velocity", "acceleration", "jerk"), start=1)},
+            "knot_times": knot_times, "knot_values": PUMA_KNOTS}
+
 
 forks = pytest.mark.skipif(not _beside._can_fork(), reason="no fork here, or a single CPU: nothing is drawn beside")
 
