@@ -33,7 +33,7 @@ WHERE: dict[str, str] = {
     **dict.fromkeys(("to_json", "write_text"), "minjerk_cli.output.files"),
     **dict.fromkeys(("OutputFolder", "check_target", "child_folder", "publish_single", "safe_folder_name"),
                     "minjerk_cli.output.folder"),
-    **dict.fromkeys(("plot_compare", "plot_sweep"), "minjerk_cli.output.plots"),
+    **dict.fromkeys(("draw_beside", "plot_compare", "plot_sweep"), "minjerk_cli.output.plots"),
     "report": "minjerk_cli.output.report",
     "write_stream": "minjerk_cli.output.writer",
 }

@@ -110,6 +110,8 @@ def plan_command(
                     fit_duration=fit_duration, retime=retime, weight=weight, snap_times=snap_times,
                     limits=limits_mode, retime_shape=retime_shape,
                     **({} if jerk_weight is None else {"jerk_weight": jerk_weight}))
+    if plots:  # this process is the command's own: its overview may be drawn in a forked child
+        lib.draw_beside(True)
     files = lib.expand_inputs(knots)
     if len(files) > 1 or any(p.is_dir() for p in knots):
         if out == "-":

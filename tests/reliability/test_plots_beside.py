@@ -35,7 +35,13 @@ def puma(samples: int) -> dict:
             "knot_times": knot_times, "knot_values": PUMA_KNOTS}
 
 
-forks = pytest.mark.skipif(not _beside._can_fork(), reason="no fork here, or a single CPU: nothing is drawn beside")
+forks = pytest.mark.skipif(not _beside.platform_can_fork(), reason="no fork here, or a single CPU: nothing is drawn beside")
+
+
+@pytest.fixture(autouse=True)
+def beside_on(monkeypatch):
+    """Drawing beside, as the command line asks for it (a library call does not fork unless told to)."""
+    monkeypatch.setattr(_beside, "_ENABLED", True)
 
 
 def _pipes() -> set[str]:
@@ -234,6 +240,7 @@ def test_a_child_dies_with_its_parent(tmp_path):
                 Path({str(pid_file)!r}).write_text(str(pid))
             return pid
         _beside.os.fork = fork
+        _beside.draw_beside(True)
         def theirs():
             time.sleep(120)
             return []
@@ -266,3 +273,61 @@ def _alive(pid: int) -> bool:
     except (FileNotFoundError, ProcessLookupError):
         return False
     return state not in ("Z", "X")
+
+
+COUNT_FORKS = """
+import os, sys
+forks = []
+real_fork = os.fork
+def fork():
+    pid = real_fork()
+    if pid:
+        forks.append(pid)
+    return pid
+os.fork = fork
+"""
+
+
+def _forks_of(tmp_path: Path, code: str) -> int:
+    import subprocess
+    import sys
+
+    script = COUNT_FORKS + code + "\nprint('forks', len(forks))\n"
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert run.returncode == 0, run.stderr
+    return int(run.stdout.split("forks")[-1])
+
+
+@forks
+@pytest.mark.slow
+def test_a_library_call_forks_nothing_unless_told_to(tmp_path):
+    """``mj.write`` in someone else's process (a robot's node) never forks it by default; told to, it does."""
+    plan = """
+import minjerk_cli as mj
+from minjerk_cli.output.plots import draw_beside
+k = mj.Knots(times=[0, 1, 2], values=[[0.0], [1.0], [0.5]], sample_period=0.01)
+{switch}
+mj.write(mj.plan(k), "out", plots=True)
+"""
+    assert _forks_of(tmp_path, plan.format(switch="")) == 0
+    assert (tmp_path / "out" / "overview.png").is_file()
+    assert _forks_of(tmp_path, plan.format(switch="draw_beside(True)").replace('"out"', '"out2"')) == 1
+    assert (tmp_path / "out2" / "overview.png").is_file()
+
+
+@forks
+@pytest.mark.slow
+def test_the_command_line_draws_beside_in_its_own_process(tmp_path):
+    cli = """
+import sys
+from minjerk_cli.cli import main
+sys.argv = ["minjerk", "plan", {knots!r}, "-q", "-o", "out"{extra}]
+try:
+    main()
+except SystemExit as exc:
+    assert not exc.code, exc.code
+"""
+    knots = str(Path(__file__).resolve().parents[2] / "sample_knots" / "puma560.yaml")
+    assert _forks_of(tmp_path, cli.format(knots=knots, extra="")) == 1
+    assert len(list((tmp_path / "out").glob("*.png"))) == 7
+    assert _forks_of(tmp_path, cli.format(knots=knots, extra=', "--no-plots", "-o", "out2"')) == 0

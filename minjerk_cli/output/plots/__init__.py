@@ -12,7 +12,7 @@ One module per figure, all drawn on one shared canvas:
 * :mod:`._canvas`: what they share (lazy matplotlib, rc settings, labels,
   decimation, axis limits, atomic PNG writing);
 * :mod:`._beside`: figures drawn in a forked child while this process draws
-  others (:func:`draw_beside` turns it off).
+  others, once :func:`draw_beside` turns it on (the command line does).
 
 matplotlib is imported on first use only, inside the plotting functions, so
 importing this package (and any run without plots) never pays for it.  Plots

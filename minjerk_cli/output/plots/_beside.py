@@ -15,8 +15,10 @@ the outcome (files or an error) is what drawing everything here would give.
 It dies with this process (``PR_SET_PDEATHSIG``), and a Ctrl-C cannot fall
 between the fork and the moment this process knows its child.  It is used on
 Linux only (elsewhere there is no fork, or one that system frameworks do not
-survive), with a second CPU, and not where the caller already runs processes
-in parallel (:func:`draw_beside`; batch workers turn it off).
+survive), with a second CPU, and only where the process has asked for it with
+:func:`draw_beside`: the command line does, for its own process; a library
+call never forks a process it does not own (a robot's node may not want a
+copy of itself, or the page faults a fork costs it) unless told to.
 
 A fork of a process whose polars thread pool is running can deadlock a child
 that uses polars; this child never does (it draws and encodes), and the
@@ -39,10 +41,10 @@ from pathlib import Path
 
 from minjerk_cli.resources import usable_cpus
 
-__all__ = ["beside", "draw_beside"]
+__all__ = ["beside", "draw_beside", "platform_can_fork"]
 
-#: Draw part of the figures in a forked child where the platform allows it.
-_ENABLED = True
+#: Draw part of the figures in a forked child (where the platform allows it): off until asked for.
+_ENABLED = False
 #: The child is waited for at least this long once this process has drawn its share [s].
 _MIN_WAIT = 5.0
 _PR_SET_PDEATHSIG = 1
@@ -51,13 +53,26 @@ Encoded = list[tuple[Path, bytes]]
 
 
 def draw_beside(enabled: bool) -> None:
-    """Allow (the default) or forbid drawing figures in a forked child for the rest of this process."""
+    """Allow or forbid (the default) drawing figures in a forked child, for the rest of this process.
+
+    Parameters
+    ----------
+    enabled : bool
+        True: where the platform can (Linux, a second CPU), the plan's overview
+        PNG is drawn in a forked child while the joint figures are drawn here;
+        the files are the same byte for byte.
+    """
     global _ENABLED
     _ENABLED = bool(enabled)
 
 
+def platform_can_fork() -> bool:
+    """Whether this platform and process could draw beside a forked child at all."""
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and usable_cpus() >= 2
+
+
 def _can_fork() -> bool:
-    return _ENABLED and sys.platform.startswith("linux") and hasattr(os, "fork") and usable_cpus() >= 2
+    return _ENABLED and platform_can_fork()
 
 
 def beside(theirs: Callable[[], Encoded], mine: Callable[[], list[Path]],
