@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from minjerk_cli.api.planner import plan
+from minjerk_cli.core import sweep
 from minjerk_cli.errors import InputError, MinjerkError, NumericalError
 from minjerk_cli.io.knot_file import load_knots
 from minjerk_cli.io.units import si_scale
@@ -190,9 +191,10 @@ def _sigmask(how: int) -> None:
 def _worker_init(pids=None) -> None:
     """A pool worker ignores Ctrl-C between members (an idle worker must not die with a traceback).
 
-    Its plots are drawn in the worker alone: the workers already share out the CPUs.
+    It scores on one thread and draws its plots alone: the workers already share out the CPUs.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sweep.SWEEP_THREADS = 1
     draw_beside(False)
     _sigmask(signal.SIG_UNBLOCK)
     if pids is not None:

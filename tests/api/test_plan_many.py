@@ -77,3 +77,22 @@ def test_a_symlinked_batch_folder_is_fine_since_minjerk_only_adds_to_it(tmp_path
     os.symlink(real, tmp_path / "link")
     got = mj.plan_many([PUMA], tmp_path / "link", method="exact", write_options={"plots": False})
     assert got[0].ok and (real / "puma560" / "report.json").is_file() and (real / "mine.txt").read_text() == "keep"
+
+
+def test_a_batch_worker_scores_on_one_thread_and_draws_alone(monkeypatch):
+    """The workers of --jobs N already share out the CPUs: none of them adds threads or a drawing child."""
+    import signal
+
+    from minjerk_cli import batch
+    from minjerk_cli.core import sweep
+    from minjerk_cli.output.plots import _beside
+
+    monkeypatch.setattr(sweep, "SWEEP_THREADS", 4)
+    monkeypatch.setattr(_beside, "_ENABLED", True)
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        batch._worker_init()
+        assert sweep.SWEEP_THREADS == 1 and sweep._threads(10_000) == 1
+        assert not _beside._can_fork()
+    finally:
+        signal.signal(signal.SIGINT, previous)
