@@ -26,6 +26,7 @@ rename), so a reader never sees half a PNG.
 
 from __future__ import annotations
 
+from minjerk_cli.output.plots._beside import draw_beside
 from minjerk_cli.output.plots._canvas import (
     DPI,
     FLAT_RTOL,
@@ -36,7 +37,6 @@ from minjerk_cli.output.plots._canvas import (
     decimate_index,
     safe_name,
 )
-from minjerk_cli.output.plots._beside import draw_beside
 from minjerk_cli.output.plots.compare import COMPARE_MAX_ROWS, plot_compare
 from minjerk_cli.output.plots.energy import plot_energy
 from minjerk_cli.output.plots.plan import plot_plan

@@ -214,7 +214,7 @@ def _child(theirs: Callable[[], Encoded], parent: int, read: int, write: int) ->
 
 def _die_with(parent: int) -> None:
     """Have the kernel kill this child when its parent dies, so no orphan keeps drawing (and the folder lock)."""
-    libc = ctypes.CDLL(None, use_errno=True)
+    libc = ctypes.CDLL(None)
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if os.getppid() != parent:  # the parent died before the request took hold
         os._exit(1)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from minjerk_cli.output.plots._beside import beside
 from minjerk_cli.output.plots._canvas import (
     _KNOT_LINE,
     _SUFFIX,
@@ -49,7 +50,6 @@ from minjerk_cli.output.plots._canvas import (
     _ylim,
     safe_name,
 )
-from minjerk_cli.output.plots._beside import beside
 
 __all__ = ["plot_plan"]
 
