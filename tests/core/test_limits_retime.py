@@ -107,5 +107,5 @@ def test_pick_and_place_beats_todays_retime_and_stop_and_go():
 def test_puma_limits_sample_is_faster_than_todays_retime():
     k, lim = table("puma560_limits.yaml")
     out = shortest_time(k.times, k.values, lim, sample_period=0.001)
-    assert out.duration < 6.2
+    assert out.duration < 6.2  # the motion's duration [s] (today's retime: 6.29 s), not a run time
     assert_dense_within(out.kept.spline, out.times, lim)
